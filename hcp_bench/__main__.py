@@ -1,0 +1,5 @@
+import sys
+
+from hcp_bench.cli import main
+
+sys.exit(main())

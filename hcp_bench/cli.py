@@ -1,0 +1,170 @@
+"""The `hcp-bench` command line. It parses arguments and calls the library; no logic lives here."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from hcp_bench.robots.types import ROBOT_TYPES
+from hcp_bench.robots.urdf import TOOLS
+
+GRID_TYPES = ("A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "fetch_like", "hopper")
+
+
+class UserError(Exception):
+    """A mistake in the command's input: reported in one line, exit status 2."""
+
+
+def _robots_sample(args: argparse.Namespace) -> None:
+    from hcp_bench.robots.sampling import sample_robots
+    from hcp_bench.robots.urdf import render_urdf
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for spec in sample_robots(args.type, args.count, args.seed):
+        (out / f"{spec.robot_id}.urdf").write_text(render_urdf(spec, args.tool))
+        (out / f"{spec.robot_id}.json").write_text(json.dumps(spec.to_dict(), indent=2) + "\n")
+        print(out / spec.robot_id)
+
+
+def _robots_encode(args: argparse.Namespace) -> None:
+    from hcp_bench.encoding import encode, kinematic_encoding
+    from hcp_bench.robots.spec import RobotSpec
+
+    path = Path(args.file)
+    if not path.is_file():
+        raise UserError(f"no such file: {path}")
+    if path.suffix == ".json":
+        spec = RobotSpec.from_dict(json.loads(path.read_text()))
+        vector = encode(spec, args.kind, tool=args.tool)
+    elif args.kind in ("kinematic", "kinematic_world"):
+        vector = kinematic_encoding(path, variant=args.kind, ee_link=args.ee_link)
+    else:
+        raise UserError(f"--kind {args.kind} needs a robot spec (.json); a URDF only gives kinematic encodings")
+    print(json.dumps({"kind": args.kind, "dim": len(vector), "vector": [float(v) for v in vector]}))
+
+
+def _robots_show(args: argparse.Namespace) -> None:
+    from hcp_bench.robots.bank import load_bank
+    from hcp_bench.sim.render import render_grid, render_robot, save_png
+
+    bank = load_bank()
+    if args.grid:
+        specs = [bank.group(f"{kind}/train")[args.index] for kind in GRID_TYPES]
+        image = render_grid(specs, list(GRID_TYPES))
+    else:
+        group = bank.group(f"{args.type}/{args.pool}")
+        if not 0 <= args.index < len(group):
+            raise UserError(f"--index {args.index}: group {args.type}/{args.pool} has robots 0..{len(group) - 1}")
+        image = render_robot(group[args.index], args.tool)
+    print(save_png(image, args.out))
+
+
+def _splits_list(args: argparse.Namespace) -> None:
+    from hcp_bench.robots.splits import list_splits, load_split
+
+    for name in list_splits():
+        print(f"{name:16s} {load_split(name).description}")
+
+
+def _splits_show(args: argparse.Namespace) -> None:
+    from hcp_bench.robots.splits import load_split, split_sha256
+
+    split = load_split(args.name)
+    data = split.to_dict()
+    data["sha256"] = split_sha256(args.name)
+    data["pool_sizes"] = {pool: len(split.robots(pool)) for pool in split.pools}
+    print(json.dumps(data, indent=2))
+
+
+def _bank_generate(args: argparse.Namespace) -> None:
+    from hcp_bench.robots.bank import BANK_PATH, write_bank
+    from hcp_bench.robots.splits import write_splits
+
+    path = Path(args.out) if args.out else BANK_PATH
+    if path.exists() and not args.force:
+        raise UserError(f"{path} exists; the bank is frozen (pass --force to regenerate it)")
+    digest = write_bank(path)
+    print(f"{path}: sha256 {digest}")
+    if not args.out:
+        for split_path in write_splits(digest):
+            print(split_path)
+
+
+def _bank_verify(args: argparse.Namespace) -> None:
+    from hcp_bench.robots.bank import load_bank
+    from hcp_bench.robots.splits import list_splits, load_split
+
+    bank = load_bank()
+    for name in list_splits():
+        for pool in load_split(name).pools:
+            load_split(name).robots(pool, bank)
+    count = sum(len(group) for group in bank.groups.values())
+    print(f"{bank.path}: sha256 {bank.sha256} OK, {count} robots in {len(bank.groups)} groups, "
+          f"{len(list_splits())} splits resolve")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hcp-bench", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    robots = commands.add_parser("robots", help="sample, encode and picture robots").add_subparsers(
+        dest="action", required=True
+    )
+    sample = robots.add_parser("sample", help="write ROBOT_ID.urdf and ROBOT_ID.json per sampled robot")
+    sample.add_argument("--type", required=True, choices=list(ROBOT_TYPES))
+    sample.add_argument("--count", type=int, default=1)
+    sample.add_argument("--seed", type=int, default=0)
+    sample.add_argument("--tool", choices=TOOLS, default="gripper")
+    sample.add_argument("--out", required=True, help="output folder")
+    sample.set_defaults(run=_robots_sample)
+
+    encode = robots.add_parser("encode", help="print a hardware encoding as JSON")
+    encode.add_argument("file", help="a robot spec (.json) or a URDF file")
+    encode.add_argument("--kind", choices=("kinematic", "kinematic_world", "dynamics", "random"), default="kinematic")
+    encode.add_argument("--ee-link", default="poi", help="end link of a URDF's chain (default: poi)")
+    encode.add_argument("--tool", choices=TOOLS, default="gripper")
+    encode.set_defaults(run=_robots_encode)
+
+    show = robots.add_parser("show", help="render a robot of the bank to a PNG")
+    show.add_argument("--type", choices=list(ROBOT_TYPES), default="I")
+    show.add_argument("--index", type=int, default=0, help="robot index in the bank group")
+    show.add_argument("--pool", choices=("train", "val", "test"), default="train")
+    show.add_argument("--tool", choices=TOOLS, default="gripper")
+    show.add_argument("--grid", action="store_true", help="one robot of every type in one picture")
+    show.add_argument("--out", default="robot.png")
+    show.set_defaults(run=_robots_show)
+
+    splits = commands.add_parser("splits", help="the frozen held-out robot splits").add_subparsers(
+        dest="action", required=True
+    )
+    splits.add_parser("list", help="names and descriptions").set_defaults(run=_splits_list)
+    show_split = splits.add_parser("show", help="a split's manifest, hash and pool sizes")
+    show_split.add_argument("name")
+    show_split.set_defaults(run=_splits_show)
+
+    bank = commands.add_parser("bank", help="the frozen robot bank").add_subparsers(dest="action", required=True)
+    generate = bank.add_parser("generate", help="(re)generate the bank and the split manifests")
+    generate.add_argument("--out", help="write the bank elsewhere (splits are then left alone)")
+    generate.add_argument("--force", action="store_true", help="overwrite an existing bank")
+    generate.set_defaults(run=_bank_generate)
+    bank.add_parser("verify", help="check the bank's hash and that every split resolves").set_defaults(
+        run=_bank_verify
+    )
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        args.run(args)
+    except (UserError, ValueError, FileNotFoundError) as error:
+        print(f"hcp-bench: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,41 @@
+"""Hardware encodings: HCP-E (kinematic), ground-truth dynamics and random vectors."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hcp_bench.encoding.dynamics import DYNAMICS_DIM, dynamics_encoding
+from hcp_bench.encoding.kinematic import (
+    KINEMATIC_DIM,
+    KinematicEncoder,
+    kinematic_encoder,
+    kinematic_encoding,
+)
+from hcp_bench.encoding.random_vector import random_encoding
+from hcp_bench.robots.spec import RobotSpec
+
+ENCODING_KINDS = ("kinematic", "kinematic_world", "dynamics", "random")
+
+
+def encode(spec: RobotSpec, kind: str, tool: str = "gripper") -> np.ndarray:
+    """The `kind` vector of `spec` (one of `ENCODING_KINDS`; `kinematic_world` at q = 0)."""
+    if kind in ("kinematic", "kinematic_world"):
+        return kinematic_encoding(spec, variant=kind, tool=tool)
+    if kind == "dynamics":
+        return dynamics_encoding(spec)
+    if kind == "random":
+        return random_encoding(spec)
+    raise ValueError(f"kind: expected one of {list(ENCODING_KINDS)}, got {kind!r}")
+
+
+__all__ = [
+    "DYNAMICS_DIM",
+    "ENCODING_KINDS",
+    "KINEMATIC_DIM",
+    "KinematicEncoder",
+    "dynamics_encoding",
+    "encode",
+    "kinematic_encoder",
+    "kinematic_encoding",
+    "random_encoding",
+]

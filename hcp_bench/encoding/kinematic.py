@@ -1,0 +1,143 @@
+"""HCP-E: the explicit kinematic encoding of a serial chain, computed with Pinocchio.
+
+For the actuated joints J_1..J_n in chain order, with F_0 the base frame, F_k the frame of J_k
+(z on the joint axis) and F_ee the point-of-interest frame, all at q = 0:
+
+    p_k = R_{k-1}^T (o_k - o_{k-1}),    r_k = euler_xyz(R_{k-1}^T R_k)
+
+(intrinsic X-Y-Z angles, scipy's "XYZ"). The vector is 7 slots of (p_k, r_k), zero-padded
+after the last joint, then (p_ee, r_ee) relative to F_n: 48 numbers.
+
+The `kinematic_world` variant is the authors' per-step form: at the current configuration q,
+p_k = o_k - o_{k-1} in world coordinates and r_k the same relative rotation.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio
+from scipy.spatial.transform import Rotation
+
+from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.robots.types import MAX_JOINTS
+from hcp_bench.robots.urdf import render_urdf
+
+SLOT = 6
+KINEMATIC_DIM = SLOT * (MAX_JOINTS + 1)
+VARIANTS = ("kinematic", "kinematic_world")
+
+
+def euler_xyz(rotation: np.ndarray) -> np.ndarray:
+    """Intrinsic X-Y-Z Euler angles of a rotation matrix, with -pi written as +pi."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # gimbal lock: scipy picks a valid triple
+        angles = Rotation.from_matrix(rotation).as_euler("XYZ")
+    angles[np.isclose(angles, -np.pi, rtol=0, atol=1e-9)] = np.pi
+    angles[np.abs(angles) < 1e-12] = 0.0
+    return angles
+
+
+class KinematicEncoder:
+    """The chain of one URDF, ready to encode at q = 0 or at any configuration."""
+
+    def __init__(self, urdf_text: str, ee_link: str = "poi") -> None:
+        self.model = pinocchio.buildModelFromXML(urdf_text)
+        self.data = self.model.createData()
+        if not self.model.existFrame(ee_link):
+            links = [f.name for f in self.model.frames if f.type == pinocchio.FrameType.BODY]
+            raise ValueError(f"ee_link: no link named {ee_link!r} in the URDF; its links: {links}")
+        self.ee_frame = self.model.getFrameId(ee_link)
+        self.joints = self._chain_joints(self.model.frames[self.ee_frame].parentJoint)
+        if len(self.joints) > MAX_JOINTS:
+            raise ValueError(
+                f"the chain to {ee_link!r} has {len(self.joints)} actuated joints; HCP-E encodes at most {MAX_JOINTS}"
+            )
+        self._alignments = [self._axis_alignment(j) for j in self.joints]
+
+    def _chain_joints(self, joint: int) -> list[int]:
+        chain = []
+        while joint > 0:
+            if self.model.joints[joint].nv != 1:
+                raise ValueError(
+                    f"joint {self.model.names[joint]!r} has {self.model.joints[joint].nv} degrees of "
+                    "freedom; HCP-E encodes serial chains of 1-DOF joints"
+                )
+            chain.append(joint)
+            joint = self.model.parents[joint]
+        return chain[::-1]
+
+    def _axis_alignment(self, joint: int) -> np.ndarray:
+        """Rotation from the joint's URDF frame to a frame whose z is the joint axis."""
+        q = pinocchio.neutral(self.model)
+        jacobian = pinocchio.computeJointJacobian(self.model, self.data, q, joint)
+        column = jacobian[:, self.model.joints[joint].idx_v]
+        axis = column[3:] if np.linalg.norm(column[3:]) > 1e-9 else column[:3]  # prismatic: linear
+        axis = axis / np.linalg.norm(axis)
+        if np.allclose(axis, [0.0, 0.0, 1.0]):
+            return np.eye(3)
+        rotation, _ = Rotation.align_vectors([axis], [[0.0, 0.0, 1.0]])
+        return rotation.as_matrix()
+
+    def frames(self, q: np.ndarray | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+        """(origin, rotation) of F_0, F_1..F_n and F_ee in the world at configuration q."""
+        q = np.zeros(self.model.nq) if q is None else np.asarray(q, dtype=float)
+        pinocchio.framesForwardKinematics(self.model, self.data, q)
+        result = [(np.zeros(3), np.eye(3))]
+        for joint, alignment in zip(self.joints, self._alignments):
+            placement = self.data.oMi[joint]
+            result.append((placement.translation.copy(), placement.rotation @ alignment))
+        ee = self.data.oMf[self.ee_frame]
+        result.append((ee.translation.copy(), ee.rotation.copy()))
+        return result
+
+    def encode(self, q: np.ndarray | None = None, world: bool = False) -> np.ndarray:
+        """The 48-number vector; `world=True` gives the per-step world-frame variant."""
+        frames = self.frames(q)
+        slots = np.zeros((MAX_JOINTS + 1, SLOT))
+        for index in range(1, len(frames)):
+            (o_prev, r_prev), (o, r) = frames[index - 1], frames[index]
+            offset = o - o_prev if world else r_prev.T @ (o - o_prev)
+            slot = index - 1 if index < len(frames) - 1 else MAX_JOINTS
+            slots[slot] = np.concatenate([offset, euler_xyz(r_prev.T @ r)])
+        return slots.reshape(-1) + 0.0  # no negative zeros
+
+
+def kinematic_encoder(spec_or_urdf: RobotSpec | str | os.PathLike, ee_link: str = "poi", tool: str = "gripper") -> KinematicEncoder:
+    """A `KinematicEncoder` for a spec, URDF text or URDF file path."""
+    return KinematicEncoder(_urdf_text(spec_or_urdf, tool), ee_link)
+
+
+def kinematic_encoding(
+    spec_or_urdf: RobotSpec | str | os.PathLike,
+    *,
+    variant: str = "kinematic",
+    q: np.ndarray | None = None,
+    ee_link: str = "poi",
+    tool: str = "gripper",
+) -> np.ndarray:
+    """HCP-E vector of a robot (48 numbers).
+
+    `spec_or_urdf` is a `RobotSpec` (rendered with `tool`), URDF text, or the path of a URDF
+    file of any serial chain whose end link is `ee_link`. `variant="kinematic_world"` gives
+    the world-frame form at configuration `q` (default q = 0).
+    """
+    if variant not in VARIANTS:
+        raise ValueError(f"variant: expected one of {list(VARIANTS)}, got {variant!r}")
+    encoder = kinematic_encoder(spec_or_urdf, ee_link, tool)
+    return encoder.encode(q, world=variant == "kinematic_world")
+
+
+def _urdf_text(spec_or_urdf: RobotSpec | str | os.PathLike, tool: str) -> str:
+    if isinstance(spec_or_urdf, RobotSpec):
+        return render_urdf(spec_or_urdf, tool)
+    text = str(spec_or_urdf)
+    if isinstance(spec_or_urdf, os.PathLike) or not text.lstrip().startswith("<"):
+        path = Path(text)
+        if not path.is_file():
+            raise FileNotFoundError(f"no URDF file at {path}")
+        return path.read_text()
+    return text

@@ -1,0 +1,92 @@
+"""Rendering a `RobotSpec` to URDF text through the xacro templates in `robots_urdf/`."""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import io
+import os
+import tempfile
+from contextlib import redirect_stderr
+from pathlib import Path
+
+from hcp_bench.robots.spec import RobotSpec
+
+TOOLS = ("gripper", "peg")
+
+
+def templates_dir() -> Path:
+    """The folder holding the xacro templates (installed as the `robots_urdf` package data)."""
+    import robots_urdf
+
+    return Path(robots_urdf.__file__).parent
+
+
+def template_arguments(spec: RobotSpec, tool: str = "gripper") -> dict[str, str]:
+    """The xacro arguments that render `spec` (usable with the `xacro` command too)."""
+    kind = spec.type
+    args = {"name": spec.robot_id, **kind.template_arguments}
+    args.update({name: repr(value) for name, value in spec.link_lengths.items()})
+    if kind.family == "manipulator":
+        if tool not in TOOLS:
+            raise ValueError(f"tool: expected one of {list(TOOLS)}, got {tool!r}")
+        args["tool"] = tool
+        for index, joint in enumerate(("j0", "j1", "j2", "j3", "j4", "j5", "j6")):
+            args[f"{joint}_type"] = "revolute" if joint in kind.actuated_joints else "fixed"
+            args[f"m{index}"] = repr(spec.mass_scale[f"l{index}"])
+        for joint, armature in zip(kind.actuated_joints, spec.armature):
+            args[f"a{joint[1:]}"] = repr(armature)
+    else:
+        for link, scale in spec.mass_scale.items():
+            args[f"m_{link}"] = repr(scale)
+        for joint, armature in zip(kind.actuated_joints, spec.armature):
+            args[f"a_{joint.removesuffix('_joint')}"] = repr(armature)
+    return args
+
+
+def render_urdf(spec: RobotSpec, tool: str = "gripper") -> str:
+    """URDF text of `spec` with `tool` (`gripper` or `peg`; ignored for the hopper).
+
+    Masses and inertias carry the spec's mass scales and, about each actuated joint's axis, its
+    armature; joint damping and friction are not in the text (PyBullet ignores URDF
+    `<dynamics>`): `hcp_bench.sim.load_robot` applies them.
+    """
+    return _render(spec.type.template, tuple(sorted(template_arguments(spec, tool).items())))
+
+
+@functools.lru_cache(maxsize=256)
+def _render(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
+    import xacro
+
+    path = templates_dir() / template
+    # xacro warns on stderr about nothing we control; keep the user's terminal clean.
+    with redirect_stderr(io.StringIO()):
+        document = xacro.process_file(str(path), mappings=dict(arguments))
+    return document.toprettyxml(indent="  ")
+
+
+def write_urdf(spec: RobotSpec, tool: str = "gripper", directory: str | os.PathLike | None = None) -> Path:
+    """Writes the rendered URDF to a file named by the robot and a hash of its content.
+
+    PyBullet loads a path only once per client, so a file name that changes with the content
+    is what keeps two different robots from sharing one body. The write is atomic, so
+    concurrent workers may share `directory` (default: a folder in the system temp dir).
+    """
+    text = render_urdf(spec, tool)
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    folder = Path(directory) if directory is not None else Path(tempfile.gettempdir()) / "hcp_bench_urdf"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{_safe(spec.robot_id)}-{tool}-{digest}.urdf"
+    if not path.exists():
+        handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    return path
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
+__all__ = ["TOOLS", "render_urdf", "template_arguments", "templates_dir", "write_urdf"]

@@ -1,0 +1,5 @@
+"""PyBullet side: loading robots with their dynamics in effect, and stepping them."""
+
+from hcp_bench.sim.loading import LoadedRobot, SimulationSettings, configure, connect, load_robot
+
+__all__ = ["LoadedRobot", "SimulationSettings", "configure", "connect", "load_robot"]

@@ -1,0 +1,216 @@
+"""Loading a `RobotSpec` into PyBullet with every dynamics parameter in effect.
+
+PyBullet ignores URDF `<dynamics>`, reads URDF inertia only with a flag, and integrates
+`jointDamping` explicitly (it diverges at our damping values). What works, and what this
+module does:
+
+- masses and inertias (with the spec's mass scales) come from the rendered URDF, loaded with
+  `URDF_USE_INERTIA_FROM_FILE`, and are checked against PyBullet's view after loading;
+- armature is part of that inertia: a massless thin disc (I_a/2, I_a/2, I_a) about each
+  actuated joint's axis, added to the child link (see `docs/decisions.md` for its error);
+- damping and dry friction act through a velocity motor with target velocity 0 whose maximum
+  force is `friction + damping * |v|`, refreshed before every simulation step. The motor is
+  solved implicitly, so it never overshoots: it gives Coulomb friction (it holds the joint
+  against any torque below `friction`) plus viscous damping, and stops an overdamped joint;
+- PyBullet's default link damping (0.04) is removed.
+
+The robot therefore owns its stepping: `LoadedRobot.step(torques, substeps)` applies the
+torques and refreshes the motors each substep. Stepping the client with a bare
+`stepSimulation` leaves the motors at the forces of the last refresh.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ElementTree
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet
+
+from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.robots.urdf import render_urdf, write_urdf
+
+GRAVITY = -9.81
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How a PyBullet client integrates."""
+
+    time_step: float = 0.002
+    """Seconds per `stepSimulation`."""
+    solver_iterations: int = 50
+    """PyBullet's `numSolverIterations`."""
+
+
+def connect(settings: SimulationSettings = SimulationSettings()) -> int:
+    """A new DIRECT PyBullet client with gravity and the time step of `settings`."""
+    client_id = pybullet.connect(pybullet.DIRECT)
+    configure(client_id, settings)
+    return client_id
+
+
+def configure(client_id: int, settings: SimulationSettings = SimulationSettings()) -> None:
+    pybullet.setGravity(0, 0, GRAVITY, physicsClientId=client_id)
+    pybullet.setTimeStep(settings.time_step, physicsClientId=client_id)
+    pybullet.setPhysicsEngineParameter(
+        numSolverIterations=settings.solver_iterations,
+        deterministicOverlappingPairs=1,
+        physicsClientId=client_id,
+    )
+
+
+@dataclass
+class LoadedRobot:
+    """A robot in a PyBullet client. Joint quantities are in chain order of the actuated joints."""
+
+    spec: RobotSpec
+    client_id: int
+    body_id: int
+    joint_indices: tuple[int, ...]
+    """PyBullet joint indices of the actuated joints, in chain order."""
+    torque_limits: np.ndarray
+    """N m per actuated joint."""
+    poi_link: int
+    """PyBullet link index of the point of interest (`poi`)."""
+    tool: str
+    urdf_path: str
+
+    def __post_init__(self) -> None:
+        self._damping = np.asarray(self.spec.damping, dtype=float)
+        self._friction = np.asarray(self.spec.friction, dtype=float)
+        self._zeros = [0.0] * len(self.joint_indices)
+        self.refresh_joint_motors()
+
+    @property
+    def dof(self) -> int:
+        return len(self.joint_indices)
+
+    def joint_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Positions (rad) and velocities (rad/s) of the actuated joints."""
+        states = pybullet.getJointStates(self.body_id, self.joint_indices, physicsClientId=self.client_id)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+    def reset_joint_state(self, positions, velocities=None) -> None:
+        """Teleports the actuated joints (no dynamics) and refreshes the friction motors."""
+        velocities = np.zeros(self.dof) if velocities is None else velocities
+        for index, q, qd in zip(self.joint_indices, positions, velocities):
+            pybullet.resetJointState(self.body_id, index, float(q), float(qd), physicsClientId=self.client_id)
+        self.refresh_joint_motors()
+
+    def refresh_joint_motors(self) -> None:
+        """Sets each joint's friction motor to `friction + damping * |v|` for the next step."""
+        _, velocities = self.joint_state()
+        forces = self._friction + self._damping * np.abs(velocities)
+        pybullet.setJointMotorControlArray(
+            self.body_id,
+            self.joint_indices,
+            pybullet.VELOCITY_CONTROL,
+            targetVelocities=self._zeros,
+            forces=forces.tolist(),
+            physicsClientId=self.client_id,
+        )
+
+    def step(self, torques=None, substeps: int = 1) -> None:
+        """Applies `torques` (N m, clipped to the limits) for `substeps` simulation steps."""
+        torques = np.zeros(self.dof) if torques is None else np.asarray(torques, dtype=float)
+        if torques.shape != (self.dof,):
+            raise ValueError(f"torques: expected shape ({self.dof},), got {torques.shape}")
+        torques = np.clip(torques, -self.torque_limits, self.torque_limits).tolist()
+        for _ in range(substeps):
+            self.refresh_joint_motors()
+            pybullet.setJointMotorControlArray(
+                self.body_id,
+                self.joint_indices,
+                pybullet.TORQUE_CONTROL,
+                forces=torques,
+                physicsClientId=self.client_id,
+            )
+            pybullet.stepSimulation(physicsClientId=self.client_id)
+
+    def poi_position(self) -> np.ndarray:
+        """World position of the point of interest (end effector, peg bottom or foot)."""
+        state = pybullet.getLinkState(
+            self.body_id, self.poi_link, computeForwardKinematics=True, physicsClientId=self.client_id
+        )
+        return np.array(state[4])
+
+    def link_masses(self) -> dict[str, float]:
+        """PyBullet's masses of the named links, as loaded."""
+        return {
+            name: pybullet.getDynamicsInfo(self.body_id, index, physicsClientId=self.client_id)[0]
+            for name, index in _link_indices(self.body_id, self.client_id).items()
+        }
+
+
+def load_robot(
+    spec: RobotSpec,
+    client_id: int,
+    tool: str = "gripper",
+    *,
+    base_position=(0.0, 0.0, 0.0),
+    urdf_directory=None,
+) -> LoadedRobot:
+    """Loads `spec` into the client; its dynamics are in effect under `LoadedRobot.step`."""
+    path = write_urdf(spec, tool, urdf_directory)
+    body_id = pybullet.loadURDF(
+        str(path),
+        basePosition=list(base_position),
+        useFixedBase=True,
+        flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+        physicsClientId=client_id,
+    )
+    names = {
+        pybullet.getJointInfo(body_id, j, physicsClientId=client_id)[1].decode(): j
+        for j in range(pybullet.getNumJoints(body_id, physicsClientId=client_id))
+    }
+    for link in range(-1, pybullet.getNumJoints(body_id, physicsClientId=client_id)):
+        pybullet.changeDynamics(
+            body_id, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0, physicsClientId=client_id
+        )
+    # Free every joint of its default velocity motor (the hopper's root joints included).
+    pybullet.setJointMotorControlArray(
+        body_id,
+        list(names.values()),
+        pybullet.VELOCITY_CONTROL,
+        forces=[0.0] * len(names),
+        physicsClientId=client_id,
+    )
+    _check_inertia(spec, tool, body_id, client_id)
+    poi_link = _link_indices(body_id, client_id)["poi"]
+    return LoadedRobot(
+        spec=spec,
+        client_id=client_id,
+        body_id=body_id,
+        joint_indices=tuple(names[j] for j in spec.actuated_joints),
+        torque_limits=np.asarray(spec.torque_limits, dtype=float),
+        poi_link=poi_link,
+        tool=tool,
+        urdf_path=str(path),
+    )
+
+
+def _link_indices(body_id: int, client_id: int) -> dict[str, int]:
+    return {
+        pybullet.getJointInfo(body_id, j, physicsClientId=client_id)[12].decode(): j
+        for j in range(pybullet.getNumJoints(body_id, physicsClientId=client_id))
+    }
+
+
+def _check_inertia(spec: RobotSpec, tool: str, body_id: int, client_id: int) -> None:
+    """Fails loudly where PyBullet did not take the URDF's mass or zeroed an inertia tensor."""
+    inertials = {}
+    for link in ElementTree.fromstring(render_urdf(spec, tool)).iter("link"):
+        inertial = link.find("inertial")
+        if inertial is not None:
+            inertials[link.get("name")] = float(inertial.find("mass").get("value"))
+    for name, index in _link_indices(body_id, client_id).items():
+        mass, _, diagonal = pybullet.getDynamicsInfo(body_id, index, physicsClientId=client_id)[:3]
+        expected = inertials.get(name, 0.0)
+        if not np.isclose(mass, expected, rtol=1e-6, atol=1e-9):
+            raise RuntimeError(f"{spec.robot_id}: PyBullet loaded link {name!r} with mass {mass}, URDF says {expected}")
+        if expected > 0 and min(diagonal) <= 0:
+            raise RuntimeError(
+                f"{spec.robot_id}: PyBullet zeroed the inertia of link {name!r} ({diagonal}); "
+                "the tensor breaks the triangle inequality"
+            )

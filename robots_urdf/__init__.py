@@ -1,0 +1,1 @@
+"""The xacro templates of the hcp-bench robot families (data; see the .xacro files)."""

@@ -102,8 +102,10 @@ def _bank_verify(args: argparse.Namespace) -> None:
         for pool in load_split(name).pools:
             load_split(name).robots(pool, bank)
     count = sum(len(group) for group in bank.groups.values())
-    print(f"{bank.path}: sha256 {bank.sha256} OK, {count} robots in {len(bank.groups)} groups, "
-          f"{len(list_splits())} splits resolve")
+    print(
+        f"{bank.path}: sha256 {bank.sha256} OK, {count} robots in {len(bank.groups)} groups, "
+        f"{len(list_splits())} splits resolve"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -150,9 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     generate.add_argument("--out", help="write the bank elsewhere (splits are then left alone)")
     generate.add_argument("--force", action="store_true", help="overwrite an existing bank")
     generate.set_defaults(run=_bank_generate)
-    bank.add_parser("verify", help="check the bank's hash and that every split resolves").set_defaults(
-        run=_bank_verify
-    )
+    bank.add_parser("verify", help="check the bank's hash and that every split resolves").set_defaults(run=_bank_verify)
     return parser
 
 

@@ -106,7 +106,9 @@ class KinematicEncoder:
         return slots.reshape(-1) + 0.0  # no negative zeros
 
 
-def kinematic_encoder(spec_or_urdf: RobotSpec | str | os.PathLike, ee_link: str = "poi", tool: str = "gripper") -> KinematicEncoder:
+def kinematic_encoder(
+    spec_or_urdf: RobotSpec | str | os.PathLike, ee_link: str = "poi", tool: str = "gripper"
+) -> KinematicEncoder:
     """A `KinematicEncoder` for a spec, URDF text or URDF file path."""
     return KinematicEncoder(_urdf_text(spec_or_urdf, tool), ee_link)
 

@@ -13,10 +13,10 @@ import gzip
 import hashlib
 import json
 import zlib
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Mapping
 
 from hcp_bench.robots.ranges import Range
 from hcp_bench.robots.sampling import sample_robots
@@ -72,8 +72,11 @@ def bank_plan() -> tuple[BankGroup, ...]:
     """Every group of the bank, in file order."""
     groups = []
     for kind in MANIPULATOR_BANK_TYPES:
-        groups += [BankGroup(f"{kind}/train", kind, 140), BankGroup(f"{kind}/val", kind, 100),
-                   BankGroup(f"{kind}/test", kind, 1000)]
+        groups += [
+            BankGroup(f"{kind}/train", kind, 140),
+            BankGroup(f"{kind}/val", kind, 100),
+            BankGroup(f"{kind}/test", kind, 1000),
+        ]
     groups += [
         BankGroup("I-dynamics/train", "I", 100, vary_lengths=False),
         BankGroup("I-dynamics/val", "I", 100, vary_lengths=False),
@@ -82,8 +85,11 @@ def bank_plan() -> tuple[BankGroup, ...]:
         BankGroup("I-damping/val", "I", 100, damping=STRESS_DAMPING_TRAIN),
     ]
     groups += [BankGroup(damping_group_name(r), "I", 100, damping=r) for r in STRESS_DAMPING_TESTS]
-    groups += [BankGroup("hopper/train", "hopper", 1000), BankGroup("hopper/val", "hopper", 100),
-               BankGroup("hopper/test", "hopper", 1000)]
+    groups += [
+        BankGroup("hopper/train", "hopper", 1000),
+        BankGroup("hopper/val", "hopper", 100),
+        BankGroup("hopper/test", "hopper", 1000),
+    ]
     return tuple(groups)
 
 

@@ -95,8 +95,7 @@ _MANIPULATOR_LENGTH_DELTAS = {
     "l6": 0.02,
 }
 MANIPULATOR_LENGTHS = {
-    name: _around(nominal, _MANIPULATOR_LENGTH_DELTAS[name])
-    for name, nominal in MANIPULATOR_NOMINAL_LENGTHS.items()
+    name: _around(nominal, _MANIPULATOR_LENGTH_DELTAS[name]) for name, nominal in MANIPULATOR_NOMINAL_LENGTHS.items()
 }
 
 # Type J keeps these stubs at a fixed 0.02 m (its collinear offsets are collapsed).

@@ -43,8 +43,7 @@ def sample_robots(
     robots = []
     for index in range(n):
         lengths = {
-            name: _draw_uniform(rng, r) if vary_lengths else _nominal(r)
-            for name, r in kind.length_ranges.items()
+            name: _draw_uniform(rng, r) if vary_lengths else _nominal(r) for name, r in kind.length_ranges.items()
         }
         robots.append(
             RobotSpec(

@@ -8,9 +8,10 @@ It is validated on construction and round-trips through JSON.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 from hcp_bench.robots.ranges import FAMILY_DYNAMICS
 from hcp_bench.robots.types import RobotType, robot_type
@@ -69,8 +70,7 @@ class RobotSpec:
         kind = robot_type(self.robot_type)
         if self.family != kind.family:
             raise ValueError(
-                f"family: {self.family!r} does not match robot type {self.robot_type!r} "
-                f"(allowed: {kind.family!r})"
+                f"family: {self.family!r} does not match robot type {self.robot_type!r} (allowed: {kind.family!r})"
             )
         _check_names("link_lengths", self.link_lengths, tuple(kind.length_ranges))
         for name, value in self.link_lengths.items():
@@ -92,9 +92,7 @@ class RobotSpec:
         _check_names("mass_scale", self.mass_scale, kind.mass_links)
         for link, value in self.mass_scale.items():
             if not dynamics.mass_scale.contains(value):
-                raise ValueError(
-                    f"mass_scale[{link!r}]: {value!r} is outside the allowed range {dynamics.mass_scale}"
-                )
+                raise ValueError(f"mass_scale[{link!r}]: {value!r} is outside the allowed range {dynamics.mass_scale}")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready data; `RobotSpec.from_dict` reverses it exactly."""
@@ -110,21 +108,19 @@ class RobotSpec:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> "RobotSpec":
+    def from_dict(cls, data: Mapping[str, Any]) -> RobotSpec:
         expected = {"robot_id", "family", "robot_type", "link_lengths", *PER_JOINT_FIELDS, "mass_scale"}
         missing = expected - set(data)
         unknown = set(data) - expected
         if missing or unknown:
-            raise ValueError(
-                f"robot spec: missing fields {sorted(missing)}, unknown fields {sorted(unknown)}"
-            )
+            raise ValueError(f"robot spec: missing fields {sorted(missing)}, unknown fields {sorted(unknown)}")
         return cls(**{key: data[key] for key in expected})
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), sort_keys=True)
 
     @classmethod
-    def from_json(cls, text: str) -> "RobotSpec":
+    def from_json(cls, text: str) -> RobotSpec:
         return cls.from_dict(json.loads(text))
 
     def _key(self) -> str:
@@ -136,6 +132,4 @@ class RobotSpec:
 
 def _check_names(field: str, values: Mapping[str, float], expected: tuple[str, ...]) -> None:
     if set(values) != set(expected):
-        raise ValueError(
-            f"{field}: expected the names {list(expected)}, got {sorted(values)}"
-        )
+        raise ValueError(f"{field}: expected the names {list(expected)}, got {sorted(values)}")

@@ -12,10 +12,10 @@ import difflib
 import functools
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Mapping
 
 from hcp_bench.robots.bank import (
     BANK_PATH,
@@ -85,7 +85,7 @@ class Split:
         }
 
     @classmethod
-    def from_dict(cls, data: Mapping) -> "Split":
+    def from_dict(cls, data: Mapping) -> Split:
         return cls(
             name=data["name"],
             version=int(data["version"]),
@@ -130,10 +130,16 @@ class SplitPlan:
 
 def _paper_setting(task: str, held_out: str, experiments: str) -> SplitPlan:
     training = tuple(kind for kind in "ABCDEFGHI" if kind != held_out)
-    label = {"reacher": "reacher", "peg-fixed": "peg insertion, fixed hole", "peg-random": "peg insertion, random hole"}
+    label = {
+        "reacher": "reacher",
+        "peg-fixed": "peg insertion, fixed hole",
+        "peg-random": "peg insertion, random hole",
+    }
     return SplitPlan(
         name=f"{task}-{held_out}",
-        description=f"{label[task]}: train on {', '.join(training)}, hold out type {held_out} (experiments {experiments})",
+        description=(
+            f"{label[task]}: train on {', '.join(training)}, hold out type {held_out} (experiments {experiments})"
+        ),
         tasks=(task,),
         training_types=training,
         held_out=(held_out,),

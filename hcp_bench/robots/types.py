@@ -7,9 +7,9 @@ fixed joint at angle 0.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping
 
 from hcp_bench.robots.ranges import (
     COLLAPSED_SEGMENTS,
@@ -25,9 +25,7 @@ HOPPER_JOINTS = ("thigh_joint", "leg_joint", "foot_joint")
 HOPPER_LINKS = ("torso", "thigh", "leg", "foot")
 
 SAWYER_TORQUE_LIMITS = dict(zip(MANIPULATOR_JOINTS, (80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0)))
-FETCH_TORQUE_LIMITS = dict(
-    zip(MANIPULATOR_JOINTS, (33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36))
-)
+FETCH_TORQUE_LIMITS = dict(zip(MANIPULATOR_JOINTS, (33.82, 131.76, 76.94, 66.18, 29.35, 25.7, 7.36)))
 HOPPER_TORQUE_LIMIT = 200.0  # Gym's gear 200 on a control range of [-1, 1]
 
 MAX_JOINTS = 7  # encodings and observations pad to this many actuated joints

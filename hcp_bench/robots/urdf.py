@@ -22,8 +22,12 @@ def templates_dir() -> Path:
     return Path(robots_urdf.__file__).parent
 
 
-def template_arguments(spec: RobotSpec, tool: str = "gripper") -> dict[str, str]:
-    """The xacro arguments that render `spec` (usable with the `xacro` command too)."""
+def template_arguments(spec: RobotSpec, tool: str = "gripper", armature: bool = True) -> dict[str, str]:
+    """The xacro arguments that render `spec` (usable with the `xacro` command too).
+
+    `armature=False` leaves the armature out of the inertias (for a model that, like
+    Pinocchio's, represents armature itself).
+    """
     kind = spec.type
     args = {"name": spec.robot_id, **kind.template_arguments}
     args.update({name: repr(value) for name, value in spec.link_lengths.items()})
@@ -34,24 +38,25 @@ def template_arguments(spec: RobotSpec, tool: str = "gripper") -> dict[str, str]
         for index, joint in enumerate(("j0", "j1", "j2", "j3", "j4", "j5", "j6")):
             args[f"{joint}_type"] = "revolute" if joint in kind.actuated_joints else "fixed"
             args[f"m{index}"] = repr(spec.mass_scale[f"l{index}"])
-        for joint, armature in zip(kind.actuated_joints, spec.armature):
-            args[f"a{joint[1:]}"] = repr(armature)
+        for joint, value in zip(kind.actuated_joints, spec.armature):
+            args[f"a{joint[1:]}"] = repr(value if armature else 0.0)
     else:
         for link, scale in spec.mass_scale.items():
             args[f"m_{link}"] = repr(scale)
-        for joint, armature in zip(kind.actuated_joints, spec.armature):
-            args[f"a_{joint.removesuffix('_joint')}"] = repr(armature)
+        for joint, value in zip(kind.actuated_joints, spec.armature):
+            args[f"a_{joint.removesuffix('_joint')}"] = repr(value if armature else 0.0)
     return args
 
 
-def render_urdf(spec: RobotSpec, tool: str = "gripper") -> str:
+def render_urdf(spec: RobotSpec, tool: str = "gripper", armature: bool = True) -> str:
     """URDF text of `spec` with `tool` (`gripper` or `peg`; ignored for the hopper).
 
     Masses and inertias carry the spec's mass scales and, about each actuated joint's axis, its
     armature; joint damping and friction are not in the text (PyBullet ignores URDF
-    `<dynamics>`): `hcp_bench.sim.load_robot` applies them.
+    `<dynamics>`): `hcp_bench.sim.load_robot` applies them. `armature=False` renders the
+    inertias without the armature.
     """
-    return _render(spec.type.template, tuple(sorted(template_arguments(spec, tool).items())))
+    return _render(spec.type.template, tuple(sorted(template_arguments(spec, tool, armature).items())))
 
 
 @functools.lru_cache(maxsize=256)

@@ -25,10 +25,10 @@ import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
 
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import render_urdf, write_urdf
+from hcp_bench.sim.bullet import pybullet
 
 GRAVITY = -9.81
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pybullet
 
 from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.loading import connect, load_robot
 
 _HOPPER_HEIGHT = 1.6
@@ -40,7 +40,9 @@ def render_robot(spec: RobotSpec, tool: str = "gripper", width: int = 480, heigh
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
-def render_grid(specs: list[RobotSpec], labels: list[str], columns: int = 4, width: int = 320, height: int = 240) -> np.ndarray:
+def render_grid(
+    specs: list[RobotSpec], labels: list[str], columns: int = 4, width: int = 320, height: int = 240
+) -> np.ndarray:
     """One labelled tile per robot, `columns` tiles a row."""
     from PIL import Image, ImageDraw
 

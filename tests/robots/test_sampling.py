@@ -4,10 +4,32 @@ import pytest
 from hcp_bench.robots import ROBOT_TYPES, sample_robots
 from hcp_bench.robots.ranges import MANIPULATOR_DYNAMICS, MANIPULATOR_LENGTHS, Range
 
-EXPECTED_DOF = {"A": 5, "B": 5, "C": 5, "D": 5, "E": 6, "F": 6, "G": 6, "H": 6, "I": 7, "J": 5,
-                "fetch_like": 7, "hopper": 3}
-REMOVED = {"A": {"j2", "j4"}, "B": {"j2", "j6"}, "C": {"j4", "j6"}, "D": {"j4", "j5"}, "E": {"j2"},
-           "F": {"j1"}, "G": {"j4"}, "H": {"j5"}, "I": set(), "J": {"j2", "j4"}}
+EXPECTED_DOF = {
+    "A": 5,
+    "B": 5,
+    "C": 5,
+    "D": 5,
+    "E": 6,
+    "F": 6,
+    "G": 6,
+    "H": 6,
+    "I": 7,
+    "J": 5,
+    "fetch_like": 7,
+    "hopper": 3,
+}
+REMOVED = {
+    "A": {"j2", "j4"},
+    "B": {"j2", "j6"},
+    "C": {"j4", "j6"},
+    "D": {"j4", "j5"},
+    "E": {"j2"},
+    "F": {"j1"},
+    "G": {"j4"},
+    "H": {"j5"},
+    "I": set(),
+    "J": {"j2", "j4"},
+}
 
 
 def test_dof_and_removed_joints_per_type():
@@ -28,8 +50,12 @@ def test_values_inside_ranges_and_bimodal():
     armature = np.array([r.armature for r in robots]).ravel()
     mass = np.array([list(r.mass_scale.values()) for r in robots]).ravel()
     friction = np.array([r.friction for r in robots]).ravel()
-    for values, r in ((damping, MANIPULATOR_DYNAMICS.damping), (armature, MANIPULATOR_DYNAMICS.armature),
-                      (mass, MANIPULATOR_DYNAMICS.mass_scale), (friction, MANIPULATOR_DYNAMICS.friction)):
+    for values, r in (
+        (damping, MANIPULATOR_DYNAMICS.damping),
+        (armature, MANIPULATOR_DYNAMICS.armature),
+        (mass, MANIPULATOR_DYNAMICS.mass_scale),
+        (friction, MANIPULATOR_DYNAMICS.friction),
+    ):
         assert values.min() >= r.low and values.max() <= r.high
     # half of the draws below 1, half above, for each bimodal quantity (2800 draws: +-4 sigma)
     for values in (damping, armature, mass):

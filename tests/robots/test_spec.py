@@ -1,3 +1,4 @@
+import dataclasses
 import json
 
 import pytest
@@ -63,7 +64,7 @@ def test_missing_field():
 
 def test_spec_is_immutable():
     spec = sample_robots("I", 1, seed=0)[0]
-    with pytest.raises(Exception):
+    with pytest.raises(dataclasses.FrozenInstanceError):
         spec.damping = (1.0,)
     with pytest.raises(TypeError):
         spec.link_lengths["l0"] = 0.3

@@ -4,8 +4,14 @@ from hcp_bench.robots.bank import recorded_sha256
 from hcp_bench.robots.splits import build_splits, list_splits, load_split
 
 PAPER_SETTINGS = {
-    "reacher-H": "H", "reacher-E": "E", "peg-fixed-H": "H", "peg-fixed-E": "E", "peg-fixed-I": "I",
-    "peg-random-H": "H", "peg-random-E": "E", "peg-random-I": "I",
+    "reacher-H": "H",
+    "reacher-E": "E",
+    "peg-fixed-H": "H",
+    "peg-fixed-E": "E",
+    "peg-fixed-I": "I",
+    "peg-random-H": "H",
+    "peg-random-E": "E",
+    "peg-random-I": "I",
 }
 
 

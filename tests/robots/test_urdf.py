@@ -39,7 +39,9 @@ def test_every_inertia_tensor_is_physical(spec, tool):
         if float(link.find("inertial/mass").get("value")) == 0:
             continue
         a = {k: float(v) for k, v in inertia.attrib.items()}
-        tensor = np.array([[a["ixx"], a["ixy"], a["ixz"]], [a["ixy"], a["iyy"], a["iyz"]], [a["ixz"], a["iyz"], a["izz"]]])
+        tensor = np.array(
+            [[a["ixx"], a["ixy"], a["ixz"]], [a["ixy"], a["iyy"], a["iyz"]], [a["ixz"], a["iyz"], a["izz"]]]
+        )
         principal = np.linalg.eigvalsh(tensor)
         assert principal.min() > 0
         assert principal.sum() >= 2 * principal.max() - 1e-12, link.get("name")

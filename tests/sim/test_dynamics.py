@@ -1,0 +1,175 @@
+"""Each dynamics parameter changes the motion the way physics says, through `LoadedRobot.step`."""
+
+import numpy as np
+import pinocchio
+import pybullet
+import pytest
+
+from hcp_bench.robots import render_urdf, sample_robots
+from hcp_bench.sim import load_robot
+from tests.conftest import nominal_spec
+
+DT = 0.002
+
+
+def _zero_gravity(client):
+    pybullet.setGravity(0, 0, 0, physicsClientId=client)
+
+
+def _mass_matrix(spec, q=None):
+    model = pinocchio.buildModelFromXML(render_urdf(spec))
+    q = np.zeros(model.nq) if q is None else q
+    return pinocchio.crba(model, model.createData(), q)
+
+
+def _spin_base(client, spec, speed=1.0, steps=100, torque0=0.0):
+    """Runs the robot with j0 (vertical axis, no gravity load) at `speed`; other joints held by friction."""
+    robot = load_robot(spec, client)
+    velocities = np.zeros(robot.dof)
+    velocities[0] = speed
+    robot.reset_joint_state(np.zeros(robot.dof), velocities)
+    torques = np.zeros(robot.dof)
+    torques[0] = torque0
+    trace = []
+    for _ in range(steps):
+        robot.step(torques)
+        trace.append(robot.joint_state())
+    pybullet.removeBody(robot.body_id, physicsClientId=client)  # robots in one client would collide
+    return trace
+
+
+HOLD = (10.0,) * 6  # dry friction that keeps the other joints still
+
+
+def test_more_damping_slows_a_free_joint_at_the_rate_physics_predicts(client):
+    _zero_gravity(client)
+    speeds = {}
+    for damping in (0.5, 5.0):
+        spec = nominal_spec("I", damping=(damping,) + (0.01,) * 6, friction=(0.0,) + HOLD)
+        trace = _spin_base(client, spec, steps=100)
+        speeds[damping] = trace[-1][1][0]
+        inertia = _mass_matrix(spec)[0, 0]
+        expected = np.exp(-damping * 100 * DT / inertia)
+        assert speeds[damping] == pytest.approx(expected, rel=0.02)
+        assert np.abs(trace[-1][0][1:]).max() < 1e-4  # the rest of the arm did not move
+    assert speeds[5.0] < speeds[0.5] < 1.0
+
+
+def test_heavy_damping_stops_a_light_joint_without_overshoot(client):
+    """c dt / I far above 2: PyBullet's explicit jointDamping would diverge; the motor does not."""
+    _zero_gravity(client)
+    spec = nominal_spec("I", damping=(0.01,) * 6 + (50.0,), friction=HOLD + (0.0,))
+    robot = load_robot(spec, client)
+    inertia = _mass_matrix(spec)[6, 6]
+    assert 50.0 * DT / inertia > 2.0
+    robot.reset_joint_state(np.zeros(7), np.r_[np.zeros(6), 5.0])
+    speeds = []
+    for _ in range(50):
+        robot.step()
+        speeds.append(robot.joint_state()[1])
+    speeds = np.array(speeds)
+    assert np.all(np.isfinite(speeds))
+    # The wrist stops within a step or two; its momentum goes to the arm, whose speeds stay
+    # below the initial 5 rad/s (explicit damping would have grown them without bound).
+    assert np.abs(speeds[2:, 6]).max() < 0.05 * 5.0
+    assert np.abs(speeds).max() < 5.0
+    assert np.abs(speeds[-1]).max() < 1e-2
+
+
+def test_more_friction_stops_a_small_torque(client):
+    _zero_gravity(client)
+    moved = {}
+    for friction in (2.0, 8.0):
+        spec = nominal_spec("I", friction=(friction,) + HOLD)
+        trace = _spin_base(client, spec, speed=0.0, steps=100, torque0=5.0)
+        moved[friction] = trace[-1][0][0]
+    assert moved[2.0] > 0.01  # 5 N m beats 2 N m of friction
+    assert abs(moved[8.0]) < 1e-6  # but not 8 N m
+
+
+def test_friction_slows_a_turning_joint_at_a_constant_rate(client):
+    _zero_gravity(client)
+    spec = nominal_spec("I", friction=(3.0,) + HOLD)
+    trace = _spin_base(client, spec, speed=1.0, steps=50)
+    inertia = _mass_matrix(spec)[0, 0]
+    assert trace[-1][1][0] == pytest.approx(1.0 - 3.0 / inertia * 50 * DT, rel=0.02)
+
+
+def test_more_armature_accelerates_less_by_exactly_the_armature(client):
+    _zero_gravity(client)
+    base = nominal_spec("I", friction=(0.0,) + HOLD)
+    inertia = _mass_matrix(base)[0, 0] - 0.01  # the arm's own inertia about j0
+    torque, steps = 4.0, 25
+    for armature in (0.01, 4.0):
+        spec = nominal_spec("I", armature=(armature,) + (0.01,) * 6, friction=(0.0,) + HOLD)
+        trace = _spin_base(client, spec, speed=0.0, steps=steps, torque0=torque)
+        measured = trace[-1][1][0] / (steps * DT)
+        assert measured == pytest.approx(torque / (inertia + armature), rel=0.02)
+
+
+def test_more_mass_no_longer_holds_against_gravity(client):
+    """The torque that holds the nominal arm horizontal lets a 4x heavier forearm fall."""
+    nominal = nominal_spec("I")
+    model = pinocchio.buildModelFromXML(render_urdf(nominal))
+    holding = pinocchio.computeGeneralizedGravity(model, model.createData(), np.zeros(7))
+    assert np.all(np.abs(holding) < np.array(nominal.torque_limits))
+    drops = {}
+    for scale in (1.0, 4.0):
+        spec = nominal_spec("I", mass_scale={**nominal.mass_scale, "l3": scale, "l4": scale, "l5": scale})
+        robot = load_robot(spec, client)
+        for _ in range(100):
+            robot.step(holding)
+        drops[scale] = np.abs(robot.joint_state()[0]).max()
+        pybullet.removeBody(robot.body_id, physicsClientId=client)
+    assert drops[1.0] < 1e-3
+    assert drops[4.0] > 0.05
+
+
+def test_loaded_masses_and_inertias_are_the_urdf_ones(client):
+    spec = sample_robots("I", 1, seed=5)[0]
+    robot = load_robot(spec, client)
+    nominal = load_robot(nominal_spec("I"), client)
+    masses, nominal_masses = robot.link_masses(), nominal.link_masses()
+    for index, link in enumerate(spec.type.mass_links):
+        assert masses[link] == pytest.approx(spec.mass_scale[link] * nominal_masses[link])
+        joint = robot.joint_indices[index]
+        diagonal = pybullet.getDynamicsInfo(robot.body_id, joint, physicsClientId=client)[2]
+        assert min(diagonal) > 0
+    # PyBullet's principal inertias equal the URDF tensor's eigenvalues (nothing recomputed or zeroed)
+    model = pinocchio.buildModelFromXML(render_urdf(spec))
+    for joint_name, index in zip(spec.actuated_joints, robot.joint_indices):
+        inertia = model.inertias[model.getJointId(joint_name)]
+        expected = np.sort(np.linalg.eigvalsh(inertia.inertia))
+        loaded = np.sort(pybullet.getDynamicsInfo(robot.body_id, index, physicsClientId=client)[2])
+        # Pinocchio lumps fixed children (the tool) into l6; compare the links that have none
+        if joint_name != "j6":
+            assert loaded == pytest.approx(expected, rel=1e-6)
+
+
+def test_hopper_dynamics_are_in_effect(client):
+    _zero_gravity(client)
+    spec = nominal_spec("hopper", damping=(4.0, 0.01, 0.01), friction=(0.0, 1.0, 0.0))
+    robot = load_robot(spec, client)
+    # hold the torso still so that each joint's motion is its own
+    pybullet.setJointMotorControlArray(
+        robot.body_id,
+        [0, 1, 2],
+        pybullet.VELOCITY_CONTROL,
+        targetVelocities=[0.0] * 3,
+        forces=[1e6] * 3,
+        physicsClientId=client,
+    )
+    robot.reset_joint_state([-0.5, -0.5, 0.0], [-1.0, 0.0, 0.0])
+    for _ in range(50):
+        robot.step([0.0, 0.5, 0.0])  # 0.5 N m on the leg joint stays below its 1 N m friction
+    q, qd = robot.joint_state()
+    model = pinocchio.buildModelFromXML(render_urdf(spec))
+    inertia = pinocchio.crba(model, model.createData(), np.r_[0.0, 0.0, 0.0, q])[3, 3]
+    assert qd[0] == pytest.approx(-np.exp(-4.0 * 50 * DT / inertia), rel=0.03)
+    assert q[1] == pytest.approx(-0.5, abs=1e-6)
+
+
+def test_torques_are_clipped_and_checked(client):
+    robot = load_robot(nominal_spec("I"), client)
+    with pytest.raises(ValueError, match=r"expected shape \(7,\)"):
+        robot.step(np.zeros(6))

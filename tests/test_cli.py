@@ -1,0 +1,97 @@
+import json
+import subprocess
+import sys
+
+import pytest
+
+from hcp_bench.cli import main
+
+
+def test_sample_writes_urdf_and_json(tmp_path, capsys):
+    assert main(["robots", "sample", "--type", "E", "--count", "3", "--seed", "0", "--out", str(tmp_path)]) == 0
+    names = sorted(path.name for path in tmp_path.iterdir())
+    assert names == sorted(f"E-s0-000{i}.{ext}" for i in range(3) for ext in ("json", "urdf"))
+    spec = json.loads((tmp_path / "E-s0-0000.json").read_text())
+    assert spec["robot_type"] == "E" and len(spec["damping"]) == 6
+    assert "<robot" in (tmp_path / "E-s0-0000.urdf").read_text()
+
+
+@pytest.mark.parametrize("kind,dim", [("kinematic", 48), ("kinematic_world", 48), ("dynamics", 28), ("random", 28)])
+def test_encode_a_spec(tmp_path, capsys, kind, dim):
+    main(["robots", "sample", "--type", "I", "--out", str(tmp_path)])
+    capsys.readouterr()
+    assert main(["robots", "encode", str(tmp_path / "I-s0-0000.json"), "--kind", kind]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["kind"] == kind and result["dim"] == dim == len(result["vector"])
+
+
+def test_encode_a_urdf_equals_encoding_its_spec(tmp_path, capsys):
+    main(["robots", "sample", "--type", "G", "--out", str(tmp_path)])
+    capsys.readouterr()
+    main(["robots", "encode", str(tmp_path / "G-s0-0000.json")])
+    from_spec = json.loads(capsys.readouterr().out)["vector"]
+    main(["robots", "encode", str(tmp_path / "G-s0-0000.urdf"), "--ee-link", "poi"])
+    from_urdf = json.loads(capsys.readouterr().out)["vector"]
+    assert from_spec == pytest.approx(from_urdf, abs=1e-12)
+
+
+def test_show_writes_a_picture(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "robot.png"
+    assert main(["robots", "show", "--type", "I", "--index", "0", "--out", str(out)]) == 0
+    image = Image.open(out)
+    assert image.size == (480, 360)
+    assert len(set(image.convert("RGB").tobytes())) > 10  # something was drawn
+
+
+def test_splits_list_and_show(capsys):
+    assert main(["splits", "list"]) == 0
+    assert "reacher-E" in capsys.readouterr().out
+    assert main(["splits", "show", "reacher-E"]) == 0
+    shown = json.loads(capsys.readouterr().out)
+    assert shown["held_out"] == ["E"] and shown["pool_sizes"]["test:E"] == 1000
+
+
+def test_bank_verify(capsys):
+    assert main(["bank", "verify"]) == 0
+    assert "OK" in capsys.readouterr().out
+
+
+def test_bank_generate_refuses_to_overwrite_the_frozen_bank(capsys):
+    assert main(["bank", "generate"]) == 2
+    assert "frozen" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        (["splits", "show", "reacher-Q"], "unknown split 'reacher-Q'"),
+        (["robots", "encode", "/no/such/file.json"], "no such file"),
+        (["robots", "show", "--type", "E", "--index", "5000", "--out", "x.png"], "--index 5000"),
+    ],
+)
+def test_user_errors_are_one_line_and_exit_2(argv, message):
+    result = subprocess.run([sys.executable, "-m", "hcp_bench", *argv], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert message in result.stderr
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_unknown_type_is_rejected_by_the_parser():
+    result = subprocess.run(
+        [sys.executable, "-m", "hcp_bench", "robots", "sample", "--type", "Z", "--out", "x"],
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2 and "invalid choice: 'Z'" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_bad_spec_file_is_a_user_error(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"robot_id": "x"}))
+    result = subprocess.run(
+        [sys.executable, "-m", "hcp_bench", "robots", "encode", str(bad)], capture_output=True, text=True
+    )
+    assert result.returncode == 2 and "missing fields" in result.stderr

@@ -1,15 +1,17 @@
 """How far the armature emulation is from a true rotor inertia, on robots of the bank.
 
-PyBullet has no joint armature. hcp-bench adds each armature I_a to the child link's inertia as
-a massless thin disc (I_a/2, I_a/2, I_a) about the joint axis. A true armature adds I_a to the
-joint's own diagonal entry of the mass matrix only. The disc adds exactly I_a there too, but it
-also turns with every joint closer to the base, so it adds up to I_a to their entries as well.
-This script measures the difference with Pinocchio, which models armature exactly:
+PyBullet has no joint armature. hcp-bench gives each actuated joint a rotor link of inertia
+I_a / N^2 (N = ARMATURE_GEAR_RATIO) on the joint's parent, geared N:1 to the joint. Reflected
+through the gear it adds exactly I_a to the joint's own diagonal entry of the mass matrix, as
+a true armature does; what remains is the rotor's own I_a / N^2, which also turns with the
+joints nearer the base. This script measures that residual with Pinocchio (which models
+armature exactly), from the geared system's mass matrix G^T M_full G:
 
     python benchmarks/armature_error.py [--robots 50] [--configurations 20]
 
 It prints, over random configurations of bank robots of each type, the median and largest
-relative error of the mass matrix (Frobenius norm) and of its diagonal entries.
+relative error of the mass matrix (Frobenius norm) and of its diagonal entries, and the same
+for the thin-disc emulation (the armature added to the child link's inertia) for comparison.
 """
 
 from __future__ import annotations
@@ -21,22 +23,49 @@ import pinocchio
 
 from hcp_bench.robots import render_urdf
 from hcp_bench.robots.bank import load_bank
+from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO
+from hcp_bench.sim import pinocchio_model
 
 
 def _symmetric(upper: np.ndarray) -> np.ndarray:
     return np.triu(upper) + np.triu(upper, 1).T  # pinocchio.crba fills the upper triangle
 
 
-def mass_matrices(spec, q_samples):
-    """(emulated, true) mass matrices at each configuration."""
-    emulated = pinocchio.buildModelFromXML(render_urdf(spec))
-    true = pinocchio.buildModelFromXML(render_urdf(spec, armature=False))
-    armature = np.r_[np.zeros(true.nv - spec.dof), np.asarray(spec.armature)]
-    for q in q_samples:
-        yield (
-            _symmetric(pinocchio.crba(emulated, emulated.createData(), q)),
-            _symmetric(pinocchio.crba(true, true.createData(), q)) + np.diag(armature),
-        )
+def _geared_mass_matrix(spec, q_chain: np.ndarray) -> np.ndarray:
+    """G^T M G for the URDF with rotors, G mapping chain velocities to all velocities."""
+    full = pinocchio.buildModelFromXML(render_urdf(spec))
+    chain = pinocchio_model(spec)
+    q = pinocchio.neutral(full)
+    gear = np.zeros((full.nv, chain.nv))
+    for j in range(1, chain.njoints):
+        name = chain.names[j]
+        joint = full.joints[full.getJointId(name)]
+        q[joint.idx_q] = q_chain[chain.joints[j].idx_q]
+        gear[joint.idx_v, chain.joints[j].idx_v] = 1.0
+        rotor_id = full.getJointId(f"{name}_rotor") if full.existJointName(f"{name}_rotor") else None
+        if rotor_id is not None:
+            rotor = full.joints[rotor_id]
+            angle = -ARMATURE_GEAR_RATIO * q[joint.idx_q]
+            q[rotor.idx_q : rotor.idx_q + 2] = np.cos(angle), np.sin(angle)
+            gear[rotor.idx_v, chain.joints[j].idx_v] = -ARMATURE_GEAR_RATIO
+    matrix = _symmetric(pinocchio.crba(full, full.createData(), q))
+    return gear.T @ matrix @ gear
+
+
+def _disc_mass_matrix(spec, q_chain: np.ndarray) -> np.ndarray:
+    """The thin-disc alternative: (I_a/2, I_a/2, I_a) added to each joint's child link."""
+    model = pinocchio_model(spec)
+    for joint, armature in zip(spec.actuated_joints, spec.armature):
+        inertia = model.inertias[model.getJointId(joint)]
+        inertia.inertia = inertia.inertia + np.diag([armature / 2, armature / 2, armature])
+        model.inertias[model.getJointId(joint)] = inertia
+    model.armature = np.zeros(model.nv)
+    return _symmetric(pinocchio.crba(model, model.createData(), q_chain))
+
+
+def _errors(emulated: np.ndarray, true: np.ndarray, offset: int) -> tuple[float, np.ndarray]:
+    matrix = np.linalg.norm(emulated - true) / np.linalg.norm(true)
+    return matrix, np.abs(np.diag(emulated - true) / np.diag(true))[offset:]
 
 
 def main() -> None:
@@ -46,18 +75,26 @@ def main() -> None:
     args = parser.parse_args()
     bank = load_bank()
     rng = np.random.default_rng(0)
-    print(f"{'type':10s} {'matrix: median':>15s} {'max':>7s} {'diagonal: median':>17s} {'max':>7s}")
+    print(f"relative error of the mass matrix against a true armature (N = {ARMATURE_GEAR_RATIO})")
+    print(f"{'type':10s} | {'geared rotor: matrix':>20s} {'diagonal':>9s} | {'thin disc: matrix':>17s} {'diagonal':>9s}")
+    print(f"{'':10s} | {'median / max':>20s} {'max':>9s} | {'median / max':>17s} {'max':>9s}")
     for kind in ("A", "E", "I", "J", "fetch_like", "hopper"):
-        matrix_errors, diagonal_errors = [], []
+        rotor, rotor_diagonal, disc, disc_diagonal = [], [], [], []
         for spec in bank.group(f"{kind}/test")[: args.robots]:
-            offset = 3 if spec.family == "hopper" else 0
-            samples = rng.uniform(-1.5, 1.5, (args.configurations, spec.dof + offset))
-            for emulated, true in mass_matrices(spec, samples):
-                matrix_errors.append(np.linalg.norm(emulated - true) / np.linalg.norm(true))
-                diagonal_errors.extend(np.abs(np.diag(emulated - true) / np.diag(true))[offset:])
+            model = pinocchio_model(spec)
+            offset = model.nv - spec.dof
+            for _ in range(args.configurations):
+                q = rng.uniform(-1.5, 1.5, model.nq)
+                true = _symmetric(pinocchio.crba(model, model.createData(), q))
+                matrix, diagonal = _errors(_geared_mass_matrix(spec, q), true, offset)
+                rotor.append(matrix)
+                rotor_diagonal.extend(diagonal)
+                matrix, diagonal = _errors(_disc_mass_matrix(spec, q), true, offset)
+                disc.append(matrix)
+                disc_diagonal.extend(diagonal)
         print(
-            f"{kind:10s} {np.median(matrix_errors):15.3f} {np.max(matrix_errors):7.3f} "
-            f"{np.median(diagonal_errors):17.3f} {np.max(diagonal_errors):7.3f}"
+            f"{kind:10s} | {np.median(rotor):11.5f} / {np.max(rotor):6.4f} {np.max(rotor_diagonal):9.5f} | "
+            f"{np.median(disc):8.3f} / {np.max(disc):6.3f} {np.max(disc_diagonal):9.3f}"
         )
 
 

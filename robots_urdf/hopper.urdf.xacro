@@ -10,6 +10,7 @@
      Link masses follow Gym's (density 1000, m = rho pi r^2 (L + r)), times the mass scales
      m_torso, m_thigh, m_leg, m_foot; a_* are the armatures of the three actuated joints. -->
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="$(arg name)">
+  <xacro:arg name="gear_ratio" default="50"/>
   <xacro:include filename="parts.xacro"/>
 
   <xacro:arg name="name" default="hopper"/>
@@ -56,32 +57,32 @@
   </joint>
 
   <link name="torso">
-    <xacro:two_segment_inertial mass="${rho_pi * 0.05 ** 2 * (torso + 0.05) * $(arg m_torso)}" armature="0"
+    <xacro:two_segment_inertial mass="${rho_pi * 0.05 ** 2 * (torso + 0.05) * $(arg m_torso)}"
         ax="0" ay="${-torso / 2}" az="0" aex="0" aey="1" aez="0" alen="${torso}" ar="0.05"/>
     <xacro:capsule_shape sx="0" sy="${-torso / 2}" sz="0" ex="0" ey="1" ez="0" length="${torso}" r="0.05" rgba="${rgba}"/>
   </link>
 
-  <xacro:chain_joint name="thigh_joint" type="revolute" parent="torso" child="thigh"
+  <xacro:chain_joint name="thigh_joint" armature="$(arg a_thigh)" type="revolute" parent="torso" child="thigh"
       xyz="0 ${-torso / 2} 0" rpy="0 0 0" lower="${-150 * pi / 180}" upper="0" effort="200"/>
   <link name="thigh">
-    <xacro:two_segment_inertial mass="${rho_pi * 0.05 ** 2 * (thigh + 0.05) * $(arg m_thigh)}" armature="$(arg a_thigh)"
+    <xacro:two_segment_inertial mass="${rho_pi * 0.05 ** 2 * (thigh + 0.05) * $(arg m_thigh)}"
         ax="0" ay="0" az="0" aex="0" aey="-1" aez="0" alen="${thigh}" ar="0.05"/>
     <xacro:capsule_shape sx="0" sy="0" sz="0" ex="0" ey="-1" ez="0" length="${thigh}" r="0.05" rgba="${rgba}"/>
   </link>
 
-  <xacro:chain_joint name="leg_joint" type="revolute" parent="thigh" child="leg"
+  <xacro:chain_joint name="leg_joint" armature="$(arg a_leg)" type="revolute" parent="thigh" child="leg"
       xyz="0 ${-thigh} 0" rpy="0 0 0" lower="${-150 * pi / 180}" upper="0" effort="200"/>
   <link name="leg">
-    <xacro:two_segment_inertial mass="${rho_pi * 0.04 ** 2 * (leg + 0.04) * $(arg m_leg)}" armature="$(arg a_leg)"
+    <xacro:two_segment_inertial mass="${rho_pi * 0.04 ** 2 * (leg + 0.04) * $(arg m_leg)}"
         ax="0" ay="0" az="0" aex="0" aey="-1" aez="0" alen="${leg}" ar="0.04"/>
     <xacro:capsule_shape sx="0" sy="0" sz="0" ex="0" ey="-1" ez="0" length="${leg}" r="0.04" rgba="${rgba}"/>
   </link>
 
   <!-- the foot reaches a third of its length behind the ankle, as Gym's (-0.13 .. 0.26) -->
-  <xacro:chain_joint name="foot_joint" type="revolute" parent="leg" child="foot"
+  <xacro:chain_joint name="foot_joint" armature="$(arg a_foot)" type="revolute" parent="leg" child="foot"
       xyz="0 ${-leg} 0" rpy="0 0 0" lower="${-pi / 4}" upper="${pi / 4}" effort="200"/>
   <link name="foot">
-    <xacro:two_segment_inertial mass="${rho_pi * 0.06 ** 2 * (foot + 0.06) * $(arg m_foot)}" armature="$(arg a_foot)"
+    <xacro:two_segment_inertial mass="${rho_pi * 0.06 ** 2 * (foot + 0.06) * $(arg m_foot)}"
         ax="${-foot / 3}" ay="0" az="0" aex="1" aey="0" aez="0" alen="${foot}" ar="0.06"/>
     <xacro:capsule_shape sx="${-foot / 3}" sy="0" sz="0" ex="1" ey="0" ez="0" length="${foot}" r="0.06" rgba="${rgba}"/>
   </link>

@@ -9,8 +9,9 @@
 
      Each j*_type is `revolute` or `fixed` (a removed joint, fixed at angle 0). Every revolute
      joint turns about its frame's z axis. m* scale the mass (and inertia) of link l*, a* are
-     the armatures (kg m^2) emulated as inertia about each joint axis. -->
+     the armatures (kg m^2), each given to a geared rotor (see parts.xacro). -->
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="$(arg name)">
+  <xacro:arg name="gear_ratio" default="50"/>
   <xacro:include filename="parts.xacro"/>
 
   <xacro:arg name="name" default="robot"/>
@@ -54,7 +55,7 @@
   <xacro:property name="wrist_rgba" value="0.1 0.1 0.1 1"/>
 
   <link name="base">
-    <xacro:two_segment_inertial mass="2.0687" armature="0"
+    <xacro:two_segment_inertial mass="2.0687"
         ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="0.08" ar="0.068"/>
     <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="0.08" r="0.068" rgba="${arm_rgba}"/>
   </link>
@@ -85,70 +86,70 @@
     <xacro:property name="s3" value="${l3_1 / 2 if collapsed else 0}"/>
     <xacro:property name="s5" value="${-l5_1 / 2 if collapsed else 0}"/>
 
-    <xacro:chain_joint name="j0" type="$(arg j0_type)" parent="base" child="l0"
+    <xacro:chain_joint name="j0" armature="$(arg a0)" type="$(arg j0_type)" parent="base" child="l0"
         xyz="0 0 0.08" rpy="0 0 0" lower="-3.0503" upper="3.0503" effort="80"/>
     <link name="l0">
-      <xacro:two_segment_inertial mass="${5.3213 * $(arg m0)}" armature="$(arg a0)"
+      <xacro:two_segment_inertial mass="${5.3213 * $(arg m0)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="${l0}" ar="0.068"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="${l0}" r="0.068" rgba="${arm_rgba}"/>
     </link>
 
-    <xacro:chain_joint name="j1" type="$(arg j1_type)" parent="l0" child="l1"
+    <xacro:chain_joint name="j1" armature="$(arg a1)" type="$(arg j1_type)" parent="l0" child="l1"
         xyz="0.081 ${j1_y} ${0.237 + l0 - 0.290}" rpy="${-pi / 2} ${pi / 2} 0"
         lower="-3.8095" upper="2.2736" effort="80"/>
     <link name="l1">
-      <xacro:two_segment_inertial mass="${4.505 * $(arg m1)}" armature="$(arg a1)"
+      <xacro:two_segment_inertial mass="${4.505 * $(arg m1)}"
           ax="0" ay="0" az="${s1}" aex="0" aey="0" aez="1" alen="${l1_1}" ar="0.068"
           bx="0" by="0" bz="${j2_z}" bex="0" bey="-1" bez="0" blen="${l1_2}" br="0.053"/>
       <xacro:segment_shape sx="0" sy="0" sz="${s1}" ex="0" ey="0" ez="1" length="${l1_1}" r="0.068" rgba="${arm_rgba}"/>
       <xacro:segment_shape sx="0" sy="0" sz="${j2_z}" ex="0" ey="-1" ez="0" length="${l1_2}" r="0.053" rgba="${arm_rgba}"/>
     </link>
 
-    <xacro:chain_joint name="j2" type="$(arg j2_type)" parent="l1" child="l2"
+    <xacro:chain_joint name="j2" armature="$(arg a2)" type="$(arg j2_type)" parent="l1" child="l2"
         xyz="0 ${-(0.140 + l1_2 - 0.140)} ${j2_z}" rpy="${pi / 2} 0 0"
         lower="-3.0426" upper="3.0426" effort="40"/>
     <link name="l2">
-      <xacro:two_segment_inertial mass="${1.745 * $(arg m2)}" armature="$(arg a2)"
+      <xacro:two_segment_inertial mass="${1.745 * $(arg m2)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="${l2}" ar="0.053"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="${l2}" r="0.053" rgba="${arm_rgba}"/>
     </link>
 
-    <xacro:chain_joint name="j3" type="$(arg j3_type)" parent="l2" child="l3"
+    <xacro:chain_joint name="j3" armature="$(arg a3)" type="$(arg j3_type)" parent="l2" child="l3"
         xyz="0 ${j3_y} ${0.263 + l2 - 0.263}" rpy="${-pi / 2} 0 0"
         lower="-3.0439" upper="3.0439" effort="40"/>
     <link name="l3">
-      <xacro:two_segment_inertial mass="${2.5097 * $(arg m3)}" armature="$(arg a3)"
+      <xacro:two_segment_inertial mass="${2.5097 * $(arg m3)}"
           ax="0" ay="0" az="${s3}" aex="0" aey="0" aez="-1" alen="${l3_1}" ar="0.052"
           bx="0" by="0" bz="${j4_z}" bex="0" bey="-1" bez="0" blen="${l3_2}" br="0.045"/>
       <xacro:segment_shape sx="0" sy="0" sz="${s3}" ex="0" ey="0" ez="-1" length="${l3_1}" r="0.052" rgba="${arm_rgba}"/>
       <xacro:segment_shape sx="0" sy="0" sz="${j4_z}" ex="0" ey="-1" ez="0" length="${l3_2}" r="0.045" rgba="${arm_rgba}"/>
     </link>
 
-    <xacro:chain_joint name="j4" type="$(arg j4_type)" parent="l3" child="l4"
+    <xacro:chain_joint name="j4" armature="$(arg a4)" type="$(arg j4_type)" parent="l3" child="l4"
         xyz="0 ${-(0.1265 + l3_2 - 0.127)} ${j4_z}" rpy="${pi / 2} 0 0"
         lower="-2.9761" upper="2.9761" effort="9"/>
     <link name="l4">
-      <xacro:two_segment_inertial mass="${1.1136 * $(arg m4)}" armature="$(arg a4)"
+      <xacro:two_segment_inertial mass="${1.1136 * $(arg m4)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="${l4}" ar="0.045"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="${l4}" r="0.045" rgba="${arm_rgba}"/>
     </link>
 
-    <xacro:chain_joint name="j5" type="$(arg j5_type)" parent="l4" child="l5"
+    <xacro:chain_joint name="j5" armature="$(arg a5)" type="$(arg j5_type)" parent="l4" child="l5"
         xyz="0 ${j5_y} ${0.275 + l4 - 0.275}" rpy="${-pi / 2} 0 0"
         lower="-2.9761" upper="2.9761" effort="9"/>
     <link name="l5">
-      <xacro:two_segment_inertial mass="${1.5625 * $(arg m5)}" armature="$(arg a5)"
+      <xacro:two_segment_inertial mass="${1.5625 * $(arg m5)}"
           ax="0" ay="0" az="${s5}" aex="0" aey="0" aez="1" alen="${l5_1}" ar="0.042"
           bx="0" by="0" bz="${j6_z}" bex="0" bey="-1" bez="0" blen="${l5_2}" br="0.041"/>
       <xacro:segment_shape sx="0" sy="0" sz="${s5}" ex="0" ey="0" ez="1" length="${l5_1}" r="0.042" rgba="${arm_rgba}"/>
       <xacro:segment_shape sx="0" sy="0" sz="${j6_z}" ex="0" ey="-1" ez="0" length="${l5_2}" r="0.041" rgba="${arm_rgba}"/>
     </link>
 
-    <xacro:chain_joint name="j6" type="$(arg j6_type)" parent="l5" child="l6"
+    <xacro:chain_joint name="j6" armature="$(arg a6)" type="$(arg j6_type)" parent="l5" child="l6"
         xyz="0 ${-(0.076 + l5_2 - 0.076)} ${j6_z}" rpy="${-pi / 2} 0 ${-pi}"
         lower="-4.7124" upper="4.7124" effort="9"/>
     <link name="l6">
-      <xacro:two_segment_inertial mass="${0.3292 * $(arg m6)}" armature="$(arg a6)"
+      <xacro:two_segment_inertial mass="${0.3292 * $(arg m6)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="${l6}" ar="0.041"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="${l6}" r="0.041" rgba="${wrist_rgba}"/>
     </link>
@@ -164,65 +165,65 @@
     <xacro:property name="q" value="${pi / 2}"/>
     <!-- the column that carries the shoulder 0.26 m above the base (fixed to the base) -->
     <link name="pedestal">
-      <xacro:two_segment_inertial mass="5.0" armature="0"
+      <xacro:two_segment_inertial mass="5.0"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="0.18" ar="0.06"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="0.18" r="0.06" rgba="${arm_rgba}"/>
     </link>
     <xacro:fixed_joint name="pedestal_mount" parent="base" child="pedestal" xyz="0 0 0.08"/>
-    <xacro:chain_joint name="j0" type="$(arg j0_type)" parent="base" child="l0"
+    <xacro:chain_joint name="j0" armature="$(arg a0)" type="$(arg j0_type)" parent="base" child="l0"
         xyz="0 0 0.26" rpy="0 0 0" lower="-1.6056" upper="1.6056" effort="33.82"/>
     <link name="l0">
-      <xacro:two_segment_inertial mass="${2.5587 * $(arg m0)}" armature="$(arg a0)"
+      <xacro:two_segment_inertial mass="${2.5587 * $(arg m0)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="0.06" ar="0.06"
           bx="0" by="0" bz="0.06" bex="1" bey="0" bez="0" blen="0.117" br="0.06"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="0.06" r="0.06" rgba="${arm_rgba}"/>
       <xacro:segment_shape sx="0" sy="0" sz="0.06" ex="1" ey="0" ez="0" length="0.117" r="0.06" rgba="${arm_rgba}"/>
     </link>
     <!-- shoulder lift, axis y -->
-    <xacro:chain_joint name="j1" type="$(arg j1_type)" parent="l0" child="l1"
+    <xacro:chain_joint name="j1" armature="$(arg a1)" type="$(arg j1_type)" parent="l0" child="l1"
         xyz="0.117 0 0.06" rpy="${-q} 0 0" lower="-1.221" upper="1.518" effort="131.76"/>
     <link name="l1">
-      <xacro:two_segment_inertial mass="${2.6615 * $(arg m1)}" armature="$(arg a1)"
+      <xacro:two_segment_inertial mass="${2.6615 * $(arg m1)}"
           ax="0" ay="0" az="0" aex="1" aey="0" aez="0" alen="0.219" ar="0.055"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="1" ey="0" ez="0" length="0.219" r="0.055" rgba="${arm_rgba}"/>
     </link>
     <!-- upper-arm roll, axis x -->
-    <xacro:chain_joint name="j2" type="$(arg j2_type)" parent="l1" child="l2"
+    <xacro:chain_joint name="j2" armature="$(arg a2)" type="$(arg j2_type)" parent="l1" child="l2"
         xyz="0.219 0 0" rpy="${q} 0 ${q}" lower="${-pi}" upper="${pi}" effort="76.94"/>
     <link name="l2">
-      <xacro:two_segment_inertial mass="${2.3311 * $(arg m2)}" armature="$(arg a2)"
+      <xacro:two_segment_inertial mass="${2.3311 * $(arg m2)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="0.133" ar="0.05"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="0.133" r="0.05" rgba="${arm_rgba}"/>
     </link>
     <!-- elbow flex, axis y -->
-    <xacro:chain_joint name="j3" type="$(arg j3_type)" parent="l2" child="l3"
+    <xacro:chain_joint name="j3" armature="$(arg a3)" type="$(arg j3_type)" parent="l2" child="l3"
         xyz="0 0 0.133" rpy="${-q} ${-q} 0" lower="-2.251" upper="2.251" effort="66.18"/>
     <link name="l3">
-      <xacro:two_segment_inertial mass="${2.1299 * $(arg m3)}" armature="$(arg a3)"
+      <xacro:two_segment_inertial mass="${2.1299 * $(arg m3)}"
           ax="0" ay="0" az="0" aex="1" aey="0" aez="0" alen="0.197" ar="0.05"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="1" ey="0" ez="0" length="0.197" r="0.05" rgba="${arm_rgba}"/>
     </link>
     <!-- forearm roll, axis x -->
-    <xacro:chain_joint name="j4" type="$(arg j4_type)" parent="l3" child="l4"
+    <xacro:chain_joint name="j4" armature="$(arg a4)" type="$(arg j4_type)" parent="l3" child="l4"
         xyz="0.197 0 0" rpy="${q} 0 ${q}" lower="${-pi}" upper="${pi}" effort="29.35"/>
     <link name="l4">
-      <xacro:two_segment_inertial mass="${1.6563 * $(arg m4)}" armature="$(arg a4)"
+      <xacro:two_segment_inertial mass="${1.6563 * $(arg m4)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="0.1245" ar="0.045"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="0.1245" r="0.045" rgba="${arm_rgba}"/>
     </link>
     <!-- wrist flex, axis y -->
-    <xacro:chain_joint name="j5" type="$(arg j5_type)" parent="l4" child="l5"
+    <xacro:chain_joint name="j5" armature="$(arg a5)" type="$(arg j5_type)" parent="l4" child="l5"
         xyz="0 0 0.1245" rpy="${-q} ${-q} 0" lower="-2.16" upper="2.16" effort="25.7"/>
     <link name="l5">
-      <xacro:two_segment_inertial mass="${1.725 * $(arg m5)}" armature="$(arg a5)"
+      <xacro:two_segment_inertial mass="${1.725 * $(arg m5)}"
           ax="0" ay="0" az="0" aex="1" aey="0" aez="0" alen="0.1385" ar="0.045"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="1" ey="0" ez="0" length="0.1385" r="0.045" rgba="${arm_rgba}"/>
     </link>
     <!-- wrist roll, axis x -->
-    <xacro:chain_joint name="j6" type="$(arg j6_type)" parent="l5" child="l6"
+    <xacro:chain_joint name="j6" armature="$(arg a6)" type="$(arg j6_type)" parent="l5" child="l6"
         xyz="0.1385 0 0" rpy="${q} 0 ${q}" lower="${-pi}" upper="${pi}" effort="7.36"/>
     <link name="l6">
-      <xacro:two_segment_inertial mass="${0.1354 * $(arg m6)}" armature="$(arg a6)"
+      <xacro:two_segment_inertial mass="${0.1354 * $(arg m6)}"
           ax="0" ay="0" az="0" aex="0" aey="0" aez="1" alen="0.0954" ar="0.04"/>
       <xacro:segment_shape sx="0" sy="0" sz="0" ex="0" ey="0" ez="1" length="0.0954" r="0.04" rgba="${wrist_rgba}"/>
     </link>
@@ -260,7 +261,7 @@
     <!-- the peg (r 0.012 m, 0.16 m, 0.01 kg) is held across the gripper; at q = 0 it hangs
          straight down and `poi` is its bottom end -->
     <link name="peg">
-      <xacro:two_segment_inertial mass="0.01" armature="0"
+      <xacro:two_segment_inertial mass="0.01"
           ax="0" ay="0" az="-0.08" aex="0" aey="0" aez="1" alen="0.16" ar="0.012"/>
       <xacro:segment_shape sx="0" sy="0" sz="-0.08" ex="0" ey="0" ez="1" length="0.16" r="0.012" rgba="0.2 0.6 0.99 1"/>
     </link>

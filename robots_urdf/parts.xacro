@@ -3,9 +3,13 @@
 
      Geometry is cylinders, spheres and boxes only, so that PyBullet and Pinocchio read the same
      text. A link's inertial is computed here from its segments (solid cylinders of uniform
-     density) and its mass, so it follows the link lengths and the mass scale; an armature
-     is added as a massless thin disc (I_a/2, I_a/2, I_a) about the link frame's z axis, which is
-     the joint axis of every actuated joint. -->
+     density) and its mass, so it follows the link lengths and the mass scale.
+
+     PyBullet has no joint armature. An actuated joint with armature I_a gets a geared rotor:
+     a small link on the joint's parent, turning about the same axis, with inertia I_a / N^2
+     about that axis, that `hcp_bench.sim.load_robot` gears to the joint at N:1 (a JOINT_GEAR
+     constraint). Reflected through the gear, the rotor resists the joint's acceleration with
+     exactly I_a, and only the joint's own; joints nearer the base carry its I_a / N^2. -->
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro">
 
   <!-- A segment is a solid cylinder from point (sx, sy, sz) of the link frame along the unit
@@ -46,8 +50,8 @@
   </xacro:macro>
 
   <!-- Inertial of two segments a and b sharing the link's mass in proportion to their volume
-       (give b a zero length for a link of one segment), plus the armature disc. -->
-  <xacro:macro name="two_segment_inertial" params="mass armature
+       (give b a zero length for a link of one segment). -->
+  <xacro:macro name="two_segment_inertial" params="mass
       ax ay az aex aey aez alen ar bx:=0 by:=0 bz:=0 bex:=0 bey:=0 bez:=1 blen:=0 br:=0.01">
     <xacro:property name="va" value="${pi * ar * ar * alen}"/>
     <xacro:property name="vb" value="${pi * br * br * blen}"/>
@@ -80,9 +84,9 @@
       <origin xyz="${cx} ${cy} ${cz}" rpy="0 0 0"/>
       <mass value="${mass}"/>
       <inertia
-        ixx="${pa + qa * aex * aex + pb + qb * bex * bex + ma * (day * day + daz * daz) + mb * (dby * dby + dbz * dbz) + armature / 2}"
-        iyy="${pa + qa * aey * aey + pb + qb * bey * bey + ma * (dax * dax + daz * daz) + mb * (dbx * dbx + dbz * dbz) + armature / 2}"
-        izz="${pa + qa * aez * aez + pb + qb * bez * bez + ma * (dax * dax + day * day) + mb * (dbx * dbx + dby * dby) + armature}"
+        ixx="${pa + qa * aex * aex + pb + qb * bex * bex + ma * (day * day + daz * daz) + mb * (dby * dby + dbz * dbz)}"
+        iyy="${pa + qa * aey * aey + pb + qb * bey * bey + ma * (dax * dax + daz * daz) + mb * (dbx * dbx + dbz * dbz)}"
+        izz="${pa + qa * aez * aez + pb + qb * bez * bez + ma * (dax * dax + day * day) + mb * (dbx * dbx + dby * dby)}"
         ixy="${qa * aex * aey + qb * bex * bey - ma * dax * day - mb * dbx * dby}"
         ixz="${qa * aex * aez + qb * bex * bez - ma * dax * daz - mb * dbx * dbz}"
         iyz="${qa * aey * aez + qb * bey * bez - ma * day * daz - mb * dby * dbz}"/>
@@ -91,7 +95,7 @@
 
   <!-- A joint of the chain: revolute about its frame's z axis, or fixed at angle 0 when the
        robot type removes it. -->
-  <xacro:macro name="chain_joint" params="name type parent child xyz rpy lower upper effort">
+  <xacro:macro name="chain_joint" params="name type parent child xyz rpy lower upper effort armature:=0">
     <joint name="${name}" type="${type}">
       <parent link="${parent}"/>
       <child link="${child}"/>
@@ -101,6 +105,29 @@
         <limit lower="${lower}" upper="${upper}" effort="${effort}" velocity="100"/>
       </xacro:if>
     </joint>
+    <xacro:if value="${type != 'fixed' and float(armature) > 0}">
+      <xacro:armature_rotor joint="${name}" parent="${parent}" xyz="${xyz}" rpy="${rpy}" armature="${armature}"/>
+    </xacro:if>
+  </xacro:macro>
+
+  <!-- The geared rotor of joint `joint` (see the top of this file); `gear_ratio` is N. Its mass
+       is negligible (1 g at the joint's centre); it has no collision shape. -->
+  <xacro:property name="gear_ratio" value="$(arg gear_ratio)"/>
+  <xacro:macro name="armature_rotor" params="joint parent xyz rpy armature">
+    <xacro:property name="rotor_inertia" value="${float(armature) / float(gear_ratio) ** 2}"/>
+    <joint name="${joint}_rotor" type="continuous">
+      <parent link="${parent}"/>
+      <child link="${joint}_rotor"/>
+      <origin xyz="${xyz}" rpy="${rpy}"/>
+      <axis xyz="0 0 1"/>
+    </joint>
+    <link name="${joint}_rotor">
+      <inertial>
+        <origin xyz="0 0 0" rpy="0 0 0"/>
+        <mass value="0.001"/>
+        <inertia ixx="${rotor_inertia / 2}" iyy="${rotor_inertia / 2}" izz="${rotor_inertia}" ixy="0" ixz="0" iyz="0"/>
+      </inertial>
+    </link>
   </xacro:macro>
 
   <xacro:macro name="fixed_joint" params="name parent child xyz rpy:='0 0 0'">

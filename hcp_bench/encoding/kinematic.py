@@ -135,7 +135,7 @@ def kinematic_encoding(
 
 def _urdf_text(spec_or_urdf: RobotSpec | str | os.PathLike, tool: str) -> str:
     if isinstance(spec_or_urdf, RobotSpec):
-        return render_urdf(spec_or_urdf, tool)
+        return render_urdf(spec_or_urdf, tool, armature=False)  # no rotor joints: q is the chain's
     text = str(spec_or_urdf)
     if isinstance(spec_or_urdf, os.PathLike) or not text.lstrip().startswith("<"):
         path = Path(text)

@@ -13,6 +13,8 @@ from pathlib import Path
 from hcp_bench.robots.spec import RobotSpec
 
 TOOLS = ("gripper", "peg")
+ARMATURE_GEAR_RATIO = 50
+"""N of the geared rotors that carry the armature: a rotor of inertia I_a / N^2 geared N:1."""
 
 
 def templates_dir() -> Path:
@@ -25,11 +27,11 @@ def templates_dir() -> Path:
 def template_arguments(spec: RobotSpec, tool: str = "gripper", armature: bool = True) -> dict[str, str]:
     """The xacro arguments that render `spec` (usable with the `xacro` command too).
 
-    `armature=False` leaves the armature out of the inertias (for a model that, like
-    Pinocchio's, represents armature itself).
+    `armature=False` renders no armature rotors (for a model that, like Pinocchio's,
+    represents armature itself).
     """
     kind = spec.type
-    args = {"name": spec.robot_id, **kind.template_arguments}
+    args = {"name": spec.robot_id, "gear_ratio": str(ARMATURE_GEAR_RATIO), **kind.template_arguments}
     args.update({name: repr(value) for name, value in spec.link_lengths.items()})
     if kind.family == "manipulator":
         if tool not in TOOLS:
@@ -51,10 +53,11 @@ def template_arguments(spec: RobotSpec, tool: str = "gripper", armature: bool = 
 def render_urdf(spec: RobotSpec, tool: str = "gripper", armature: bool = True) -> str:
     """URDF text of `spec` with `tool` (`gripper` or `peg`; ignored for the hopper).
 
-    Masses and inertias carry the spec's mass scales and, about each actuated joint's axis, its
-    armature; joint damping and friction are not in the text (PyBullet ignores URDF
-    `<dynamics>`): `hcp_bench.sim.load_robot` applies them. `armature=False` renders the
-    inertias without the armature.
+    Masses and inertias carry the spec's mass scales. Each actuated joint's armature is a
+    link `JOINT_rotor` (inertia I_a / N^2 about the joint axis, N = `ARMATURE_GEAR_RATIO`)
+    that `hcp_bench.sim.load_robot` gears to the joint. Joint damping and friction are not in
+    the text (PyBullet ignores URDF `<dynamics>`): `load_robot` applies them.
+    `armature=False` renders the robot without rotors, for Pinocchio (set `model.armature`).
     """
     return _render(spec.type.template, tuple(sorted(template_arguments(spec, tool, armature).items())))
 
@@ -94,4 +97,4 @@ def _safe(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
 
 
-__all__ = ["TOOLS", "render_urdf", "template_arguments", "templates_dir", "write_urdf"]
+__all__ = ["ARMATURE_GEAR_RATIO", "TOOLS", "render_urdf", "template_arguments", "templates_dir", "write_urdf"]

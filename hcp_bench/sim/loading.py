@@ -6,8 +6,9 @@ module does:
 
 - masses and inertias (with the spec's mass scales) come from the rendered URDF, loaded with
   `URDF_USE_INERTIA_FROM_FILE`, and are checked against PyBullet's view after loading;
-- armature is part of that inertia: a massless thin disc (I_a/2, I_a/2, I_a) about each
-  actuated joint's axis, added to the child link (see `docs/decisions.md` for its error);
+- armature: each actuated joint has a rotor link (inertia I_a / N^2 about the joint axis) that
+  a JOINT_GEAR constraint turns at N times the joint's speed, so that it resists the joint's
+  acceleration with I_a, and only that joint's (see `docs/decisions.md` for the residual);
 - damping and dry friction act through a velocity motor with target velocity 0 whose maximum
   force is `friction + damping * |v|`, refreshed before every simulation step. The motor is
   solved implicitly, so it never overshoots: it gives Coulomb friction (it holds the joint
@@ -27,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcp_bench.robots.spec import RobotSpec
-from hcp_bench.robots.urdf import render_urdf, write_urdf
+from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO, render_urdf, write_urdf
 from hcp_bench.sim.bullet import pybullet
 
 GRAVITY = -9.81
@@ -75,6 +76,8 @@ class LoadedRobot:
     """PyBullet link index of the point of interest (`poi`)."""
     tool: str
     urdf_path: str
+    rotor_indices: tuple[int, ...] = ()
+    """PyBullet joint indices of the armature rotors, one per actuated joint."""
 
     def __post_init__(self) -> None:
         self._damping = np.asarray(self.spec.damping, dtype=float)
@@ -96,6 +99,12 @@ class LoadedRobot:
         velocities = np.zeros(self.dof) if velocities is None else velocities
         for index, q, qd in zip(self.joint_indices, positions, velocities):
             pybullet.resetJointState(self.body_id, index, float(q), float(qd), physicsClientId=self.client_id)
+        for index, q, qd in zip(self.rotor_indices, positions, velocities):
+            # the rotor turns with its gear: a rotor at rest would take the joint's momentum
+            ratio = -ARMATURE_GEAR_RATIO
+            pybullet.resetJointState(
+                self.body_id, index, float(ratio * q), float(ratio * qd), physicsClientId=self.client_id
+            )
         self.refresh_joint_motors()
 
     def refresh_joint_motors(self) -> None:
@@ -177,16 +186,41 @@ def load_robot(
         physicsClientId=client_id,
     )
     _check_inertia(spec, tool, body_id, client_id)
-    poi_link = _link_indices(body_id, client_id)["poi"]
+    links = _link_indices(body_id, client_id)
+    for joint in spec.actuated_joints:
+        _gear_rotor(body_id, names[joint], links[f"{joint}_rotor"], client_id)
     return LoadedRobot(
         spec=spec,
         client_id=client_id,
         body_id=body_id,
         joint_indices=tuple(names[j] for j in spec.actuated_joints),
         torque_limits=np.asarray(spec.torque_limits, dtype=float),
-        poi_link=poi_link,
+        poi_link=links["poi"],
         tool=tool,
         urdf_path=str(path),
+        rotor_indices=tuple(names[f"{j}_rotor"] for j in spec.actuated_joints),
+    )
+
+
+def _gear_rotor(body_id: int, joint_link: int, rotor_link: int, client_id: int) -> None:
+    """Makes the rotor turn at -N times the joint's speed (N = ARMATURE_GEAR_RATIO).
+
+    The constraint acts on velocities only (erp 0), so the rotor's angle does not matter.
+    """
+    pybullet.changeDynamics(body_id, rotor_link, maxJointVelocity=1e5, physicsClientId=client_id)
+    constraint = pybullet.createConstraint(
+        body_id,
+        joint_link,
+        body_id,
+        rotor_link,
+        pybullet.JOINT_GEAR,
+        jointAxis=[0, 0, 1],
+        parentFramePosition=[0, 0, 0],
+        childFramePosition=[0, 0, 0],
+        physicsClientId=client_id,
+    )
+    pybullet.changeConstraint(
+        constraint, gearRatio=1.0 / ARMATURE_GEAR_RATIO, maxForce=1e6, erp=0.0, physicsClientId=client_id
     )
 
 

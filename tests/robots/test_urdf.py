@@ -5,6 +5,7 @@ import pytest
 
 from hcp_bench.robots import ROBOT_TYPES, render_urdf, sample_robots, write_urdf
 from hcp_bench.robots.types import MANIPULATOR_JOINTS
+from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO
 from tests.conftest import nominal_spec
 
 
@@ -22,7 +23,7 @@ def test_rendered_urdf_follows_the_conventions(spec, tool):
     assert shapes <= {"cylinder", "sphere", "box"}
     joints = {j.get("name"): j for j in root.iter("joint")}
     for name in spec.actuated_joints:
-        assert joints[name].get("type") == "revolute"
+        assert joints[name].get("type") == "revolute", name
         assert joints[name].find("axis").get("xyz") == "0 0 1"
     if spec.family == "manipulator":
         for name in MANIPULATOR_JOINTS:
@@ -47,25 +48,40 @@ def test_every_inertia_tensor_is_physical(spec, tool):
         assert principal.sum() >= 2 * principal.max() - 1e-12, link.get("name")
 
 
-def test_mass_scale_and_armature_reach_the_urdf():
-    def inertial(spec, link_name):
-        root = ElementTree.fromstring(render_urdf(spec))
-        link = next(link for link in root.iter("link") if link.get("name") == link_name)
-        return float(link.find("inertial/mass").get("value")), {
-            k: float(v) for k, v in link.find("inertial/inertia").attrib.items()
-        }
+def _link(urdf, name):
+    return next(link for link in ElementTree.fromstring(urdf).iter("link") if link.get("name") == name)
 
+
+def _inertial(link):
+    return float(link.find("inertial/mass").get("value")), {
+        k: float(v) for k, v in link.find("inertial/inertia").attrib.items()
+    }
+
+
+def test_mass_scale_reaches_mass_and_inertia():
     base = nominal_spec("I")
     heavy = nominal_spec("I", mass_scale={**base.mass_scale, "l3": 2.5})
-    mass, inertia = inertial(base, "l3")
-    heavy_mass, heavy_inertia = inertial(heavy, "l3")
+    mass, inertia = _inertial(_link(render_urdf(base), "l3"))
+    heavy_mass, heavy_inertia = _inertial(_link(render_urdf(heavy), "l3"))
     assert heavy_mass == pytest.approx(2.5 * mass)
-    armature_part = 0.01 / 2  # the armature disc does not scale with mass
-    assert heavy_inertia["ixx"] - armature_part == pytest.approx(2.5 * (inertia["ixx"] - armature_part))
-    geared = nominal_spec("I", armature=(0.01, 0.01, 0.01, 3.01, 0.01, 0.01, 0.01))
-    _, geared_inertia = inertial(geared, "l3")
-    assert geared_inertia["izz"] - inertia["izz"] == pytest.approx(3.0)
-    assert geared_inertia["ixx"] - inertia["ixx"] == pytest.approx(1.5)
+    for key in inertia:
+        assert heavy_inertia[key] == pytest.approx(2.5 * inertia[key], abs=1e-15)
+
+
+def test_each_actuated_joint_gets_a_geared_rotor_with_its_armature():
+    spec = nominal_spec("E", armature=(0.01, 0.5, 1.0, 2.0, 3.0, 4.0))
+    urdf = render_urdf(spec)
+    joints = {j.get("name"): j for j in ElementTree.fromstring(urdf).iter("joint")}
+    for joint, armature in zip(spec.actuated_joints, spec.armature):
+        rotor = joints[f"{joint}_rotor"]
+        # on the joint's parent, at the joint's origin, about the same axis
+        assert rotor.find("parent").get("link") == joints[joint].find("parent").get("link")
+        assert rotor.find("origin").attrib == joints[joint].find("origin").attrib
+        assert rotor.find("axis").get("xyz") == "0 0 1"
+        _, inertia = _inertial(_link(urdf, f"{joint}_rotor"))
+        assert inertia["izz"] * ARMATURE_GEAR_RATIO**2 == pytest.approx(armature)
+    assert "j2_rotor" not in joints  # E has no j2
+    assert "_rotor" not in render_urdf(spec, armature=False)
 
 
 def test_rendering_is_deterministic_and_files_are_named_by_content(tmp_path):

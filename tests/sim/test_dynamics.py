@@ -5,8 +5,9 @@ import pinocchio
 import pybullet
 import pytest
 
-from hcp_bench.robots import render_urdf, sample_robots
-from hcp_bench.sim import load_robot
+from hcp_bench.robots import sample_robots
+from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO
+from hcp_bench.sim import load_robot, pinocchio_model
 from tests.conftest import nominal_spec
 
 DT = 0.002
@@ -17,9 +18,11 @@ def _zero_gravity(client):
 
 
 def _mass_matrix(spec, q=None):
-    model = pinocchio.buildModelFromXML(render_urdf(spec))
+    """Pinocchio's mass matrix, armature included."""
+    model = pinocchio_model(spec)
     q = np.zeros(model.nq) if q is None else q
-    return pinocchio.crba(model, model.createData(), q)
+    matrix = pinocchio.crba(model, model.createData(), q)
+    return np.triu(matrix) + np.triu(matrix, 1).T
 
 
 def _spin_base(client, spec, speed=1.0, steps=100, torque0=0.0):
@@ -104,13 +107,27 @@ def test_more_armature_accelerates_less_by_exactly_the_armature(client):
         spec = nominal_spec("I", armature=(armature,) + (0.01,) * 6, friction=(0.0,) + HOLD)
         trace = _spin_base(client, spec, speed=0.0, steps=steps, torque0=torque)
         measured = trace[-1][1][0] / (steps * DT)
-        assert measured == pytest.approx(torque / (inertia + armature), rel=0.02)
+        assert measured == pytest.approx(torque / (inertia + armature), rel=0.01)
+
+
+def test_armature_resists_only_its_own_joint(client):
+    """A 4 kg m^2 wrist armature leaves the base's acceleration as it was (a rotor, not a flywheel)."""
+    _zero_gravity(client)
+    accelerations = {}
+    for armature in (0.01, 4.0):
+        spec = nominal_spec("I", armature=(0.01,) * 6 + (armature,), friction=(0.0,) + HOLD)
+        trace = _spin_base(client, spec, speed=0.0, steps=25, torque0=4.0)
+        accelerations[armature] = trace[-1][1][0] / (25 * DT)
+    inertia = _mass_matrix(nominal_spec("I"))[0, 0]
+    # only the rotor's own inertia, I_a / N^2, rides on the arm
+    assert accelerations[4.0] == pytest.approx(accelerations[0.01], rel=1.5 * 4.0 / ARMATURE_GEAR_RATIO**2 / inertia)
+    assert accelerations[4.0] == pytest.approx(4.0 / inertia, rel=0.01)
 
 
 def test_more_mass_no_longer_holds_against_gravity(client):
     """The torque that holds the nominal arm horizontal lets a 4x heavier forearm fall."""
     nominal = nominal_spec("I")
-    model = pinocchio.buildModelFromXML(render_urdf(nominal))
+    model = pinocchio_model(nominal)
     holding = pinocchio.computeGeneralizedGravity(model, model.createData(), np.zeros(7))
     assert np.all(np.abs(holding) < np.array(nominal.torque_limits))
     drops = {}
@@ -136,7 +153,7 @@ def test_loaded_masses_and_inertias_are_the_urdf_ones(client):
         diagonal = pybullet.getDynamicsInfo(robot.body_id, joint, physicsClientId=client)[2]
         assert min(diagonal) > 0
     # PyBullet's principal inertias equal the URDF tensor's eigenvalues (nothing recomputed or zeroed)
-    model = pinocchio.buildModelFromXML(render_urdf(spec))
+    model = pinocchio_model(spec)
     for joint_name, index in zip(spec.actuated_joints, robot.joint_indices):
         inertia = model.inertias[model.getJointId(joint_name)]
         expected = np.sort(np.linalg.eigvalsh(inertia.inertia))
@@ -163,10 +180,9 @@ def test_hopper_dynamics_are_in_effect(client):
     for _ in range(50):
         robot.step([0.0, 0.5, 0.0])  # 0.5 N m on the leg joint stays below its 1 N m friction
     q, qd = robot.joint_state()
-    model = pinocchio.buildModelFromXML(render_urdf(spec))
-    inertia = pinocchio.crba(model, model.createData(), np.r_[0.0, 0.0, 0.0, q])[3, 3]
+    inertia = _mass_matrix(spec, np.r_[0.0, 0.0, 0.0, q])[3, 3]
     assert qd[0] == pytest.approx(-np.exp(-4.0 * 50 * DT / inertia), rel=0.03)
-    assert q[1] == pytest.approx(-0.5, abs=1e-6)
+    assert q[1] == pytest.approx(-0.5, abs=1e-4)  # free, 0.5 N m would turn it by ~3e-3 rad
 
 
 def test_torques_are_clipped_and_checked(client):

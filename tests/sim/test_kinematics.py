@@ -5,9 +5,9 @@ import pinocchio
 import pybullet
 import pytest
 
-from hcp_bench.encoding import KinematicEncoder
-from hcp_bench.robots import ROBOT_TYPES, render_urdf
-from hcp_bench.sim import load_robot
+from hcp_bench.encoding import KinematicEncoder, kinematic_encoder
+from hcp_bench.robots import ROBOT_TYPES
+from hcp_bench.sim import load_robot, pinocchio_model
 
 
 @pytest.mark.parametrize("kind", list(ROBOT_TYPES))
@@ -18,7 +18,7 @@ def test_poi_from_pinocchio_equals_pybullet(kind, tool, bank, client):
     rng = np.random.default_rng(0)
     for spec in bank.group(f"{kind}/test")[:3]:
         robot = load_robot(spec, client, tool)
-        model = pinocchio.buildModelFromXML(render_urdf(spec, tool))
+        model = pinocchio_model(spec, tool)
         data = model.createData()
         poi = model.getFrameId("poi")
         # Pinocchio's joints are the actuated ones (plus the hopper's three planar ones)
@@ -82,11 +82,11 @@ def test_two_link_planar_arm_matches_the_closed_form(tmp_path, client):
 
 def test_arm_points_along_x_at_q_zero_and_peg_hangs_down(bank):
     spec = bank.group("I/train")[0]
-    gripper = KinematicEncoder(render_urdf(spec, "gripper")).frames()
+    gripper = kinematic_encoder(spec, tool="gripper").frames()
     origins = np.array([origin for origin, _ in gripper])
     shoulder_height = origins[2][2]
     assert np.allclose(origins[2:-1, 2], shoulder_height)  # j1 .. j6 all at shoulder height
     assert origins[-1][2] == pytest.approx(shoulder_height + 0.003)  # the gripper's reference point
     assert np.all(np.diff(origins[2:, 0]) > 0)  # each joint further along +x
-    peg = KinematicEncoder(render_urdf(spec, "peg")).frames()[-1][0]
+    peg = kinematic_encoder(spec, tool="peg").frames()[-1][0]
     assert peg[2] == pytest.approx(shoulder_height - 0.12, abs=1e-9)  # the peg's bottom below the wrist

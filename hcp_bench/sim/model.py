@@ -1,0 +1,24 @@
+"""The Pinocchio model of a robot: the same URDF as PyBullet's, with armature as Pinocchio has it.
+
+PyBullet gets the armature through geared rotor links; Pinocchio represents armature itself
+(`model.armature`, added to the mass matrix by its algorithms), so its model is rendered
+without rotors and carries the spec's armatures instead. Its joints are the actuated joints
+in chain order (plus, for the hopper, the planar `rootx`, `rootz`, `rooty` before them).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio
+
+from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.robots.urdf import render_urdf
+
+
+def pinocchio_model(spec: RobotSpec, tool: str = "gripper") -> pinocchio.Model:
+    model = pinocchio.buildModelFromXML(render_urdf(spec, tool, armature=False))
+    armature = np.zeros(model.nv)
+    for joint, value in zip(spec.actuated_joints, spec.armature):
+        armature[model.joints[model.getJointId(joint)].idx_v] = value
+    model.armature = armature
+    return model

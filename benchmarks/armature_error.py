@@ -76,7 +76,8 @@ def main() -> None:
     bank = load_bank()
     rng = np.random.default_rng(0)
     print(f"relative error of the mass matrix against a true armature (N = {ARMATURE_GEAR_RATIO})")
-    print(f"{'type':10s} | {'geared rotor: matrix':>20s} {'diagonal':>9s} | {'thin disc: matrix':>17s} {'diagonal':>9s}")
+    header = ("geared rotor: matrix", "diagonal", "thin disc: matrix", "diagonal")
+    print(f"{'type':10s} | {header[0]:>20s} {header[1]:>9s} | {header[2]:>17s} {header[3]:>9s}")
     print(f"{'':10s} | {'median / max':>20s} {'max':>9s} | {'median / max':>17s} {'max':>9s}")
     for kind in ("A", "E", "I", "J", "fetch_like", "hopper"):
         rotor, rotor_diagonal, disc, disc_diagonal = [], [], [], []

@@ -6,3 +6,7 @@ hardware encodings that condition a policy on its robot.
 """
 
 __version__ = "0.1.0"
+
+from hcp_bench.envs.registration import register_envs as _register_envs
+
+_register_envs()

@@ -1,0 +1,119 @@
+"""Hopper: Gym's Hopper on the randomised hoppers (SEED B.2), with a floor.
+
+It mirrors Gymnasium's Hopper-v5: observation = the positions without x (torso height, pitch,
+thigh, leg, foot angles) and the six velocities clipped to +-10; reward = forward velocity + 1
+(alive) - 1e-3 |a|^2; the episode terminates when the torso's height is <= 0.7 m, |pitch| >=
+0.2 rad or any state entry is non-finite or beyond +-100. Actions in [-1, 1] scale Gym's gear
+of 200 N m; 4 simulation steps of 2 ms per action (125 Hz), reset noise U[-0.005, 0.005] on
+every position and velocity. Each hopper starts standing, its torso lowered so that the foot
+touches the ground (the foot's axis at 0.1 m, as Gym's).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from hcp_bench.envs.base import PhysicsSettings, RobotEnv
+from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.sim.bullet import pybullet
+
+FOOT_HEIGHT = 0.1
+HEALTHY_HEIGHT = 0.7
+HEALTHY_PITCH = 0.2
+HEALTHY_STATE = 100.0
+VELOCITY_CLIP = 10.0
+CONTROL_COST = 1e-3
+HEALTHY_REWARD = 1.0
+RESET_NOISE = 5e-3
+FLOOR_FRICTION = 0.9
+ROOT_JOINTS = ("rootx", "rootz", "rooty")
+
+
+def standing_height(spec: RobotSpec) -> float:
+    """Height of the torso's centre when the hopper stands straight with its foot at 0.1 m."""
+    lengths = spec.link_lengths
+    return FOOT_HEIGHT + lengths["leg"] + lengths["thigh"] + lengths["torso"] / 2
+
+
+class HopperEnv(RobotEnv):
+    task = "hopper"
+    family = "hopper"
+    default_split = "hopper"
+
+    def __init__(
+        self,
+        split: str | None = None,
+        pool: str = "train",
+        robot: str | RobotSpec | None = None,
+        render_mode: str | None = None,
+        physics: PhysicsSettings | None = None,
+    ) -> None:
+        super().__init__(split, pool, robot, render_mode, physics or PhysicsSettings(substeps=4))
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
+        high = np.r_[np.full(5, np.inf), np.full(6, VELOCITY_CLIP)]
+        self.observation_space = spaces.Box(-high, high, dtype=np.float64)
+        plane = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=self.client_id)
+        self.floor_id = pybullet.createMultiBody(0.0, plane, physicsClientId=self.client_id)
+        pybullet.changeDynamics(self.floor_id, -1, lateralFriction=FLOOR_FRICTION, physicsClientId=self.client_id)
+
+    def _switch_robot(self, spec: RobotSpec) -> None:
+        previous = self.robot
+        super()._switch_robot(spec)
+        if self.robot is not previous:
+            names = {
+                pybullet.getJointInfo(self.robot.body_id, j, physicsClientId=self.client_id)[1].decode(): j
+                for j in range(pybullet.getNumJoints(self.robot.body_id, physicsClientId=self.client_id))
+            }
+            self._root = [names[name] for name in ROOT_JOINTS]
+            for link in names.values():
+                pybullet.changeDynamics(
+                    self.robot.body_id, link, lateralFriction=FLOOR_FRICTION, physicsClientId=self.client_id
+                )
+
+    def _state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Gym's qpos and qvel: (x, z, pitch, thigh, leg, foot) and their velocities."""
+        roots = pybullet.getJointStates(self.robot.body_id, self._root, physicsClientId=self.client_id)
+        q, qd = self.robot.joint_state()
+        return np.r_[[s[0] for s in roots], q], np.r_[[s[1] for s in roots], qd]
+
+    def _observation(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
+        return np.r_[qpos[1:], np.clip(qvel, -VELOCITY_CLIP, VELOCITY_CLIP)]
+
+    def _healthy(self, qpos: np.ndarray, qvel: np.ndarray) -> bool:
+        state = np.r_[qpos[2:], qvel]
+        return bool(
+            np.all(np.isfinite(state))
+            and np.all(np.abs(state) < HEALTHY_STATE)
+            and qpos[1] > HEALTHY_HEIGHT
+            and abs(qpos[2]) < HEALTHY_PITCH
+        )
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        self._switch_robot(self._choose_robot(options))
+        noise = self.np_random.uniform(-RESET_NOISE, RESET_NOISE, (2, 6))
+        qpos = np.r_[0.0, standing_height(self.robot_spec), 0.0, 0.0, 0.0, 0.0] + noise[0]
+        qvel = noise[1]
+        for index, q, qd in zip(self._root, qpos[:3], qvel[:3]):
+            pybullet.resetJointState(self.robot.body_id, index, q, qd, physicsClientId=self.client_id)
+        self.robot.reset_joint_state(qpos[3:], qvel[3:])
+        return self._observation(qpos, qvel), {"robot_id": self.robot_spec.robot_id}
+
+    def step(self, action):
+        action = self._check_action(action)
+        x_before = self._state()[0][0]
+        self.robot.step(action * self.robot.torque_limits, self.physics.substeps)
+        qpos, qvel = self._state()
+        velocity = (qpos[0] - x_before) / self.physics.control_period
+        control_cost = CONTROL_COST * float(action @ action)
+        healthy = self._healthy(qpos, qvel)
+        reward = velocity + HEALTHY_REWARD - control_cost
+        info = {"robot_id": self.robot_spec.robot_id, "x_position": qpos[0], "x_velocity": velocity}
+        return self._observation(qpos, qvel), reward, not healthy, False, info
+
+    def _camera(self):
+        x = self._state()[0][0] if self.robot is not None else 0.0
+        return (x, 0.0, 0.8), 3.0, 0.0, -5.0

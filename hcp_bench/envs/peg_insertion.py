@@ -1,0 +1,92 @@
+"""Peg insertion: push the peg's bottom (`poi` of the peg tool) into a hole (SEED B.1).
+
+A table whose top is at z = 0.05 m has a square hole, 0.04 x 0.04 m and 0.10 m deep, centred at
+(0.6, 0); its walls collide, so the peg must really go in. The target is 0.05 m below the
+table top, so success needs the peg more than 0.03 m into the hole. Robots start at q = 0 (the
+horizontal, fully extended pose). `hole="random"` moves the table within a 0.2 m cube, centred
+on the fixed position, at every reset.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hcp_bench.envs.goal_env import GoalEnv
+from hcp_bench.envs.robot_model import RobotModel
+from hcp_bench.sim.bullet import pybullet
+
+TABLE_CENTRE = np.array([0.6, 0.0])
+TABLE_TOP = 0.05
+TABLE_SIZE = 0.8
+HOLE_SIZE = 0.04
+HOLE_DEPTH = 0.10
+TABLE_THICKNESS = 0.15
+TARGET_DEPTH = 0.05
+RANDOM_HOLE_RANGE = 0.1  # half-width of the cube the table moves in
+HOLES = ("fixed", "random")
+
+
+class PegInsertionEnv(GoalEnv):
+    tool = "peg"
+
+    def __init__(self, *args, hole: str = "fixed", **kwargs) -> None:
+        if hole not in HOLES:
+            raise ValueError(f"hole: expected one of {list(HOLES)}, got {hole!r}")
+        self.hole = hole
+        self.task = f"peg-{hole}"
+        self.default_split = f"peg-{hole}-E"
+        super().__init__(*args, **kwargs)
+        self.table_id = _build_table(self.client_id)
+        self.table_offset = np.zeros(3)
+
+    def _arrange_scene(self) -> None:
+        if self.hole == "random":
+            self.table_offset = self.np_random.uniform(-RANDOM_HOLE_RANGE, RANDOM_HOLE_RANGE, 3)
+        pybullet.resetBasePositionAndOrientation(
+            self.table_id, self.table_offset.tolist(), [0, 0, 0, 1], physicsClientId=self.client_id
+        )
+
+    @property
+    def hole_centre(self) -> np.ndarray:
+        """World position of the hole's centre at the table top."""
+        return np.r_[TABLE_CENTRE, TABLE_TOP] + self.table_offset
+
+    def _start_configuration(self, model: RobotModel) -> np.ndarray:
+        return np.zeros(model.dof)
+
+    def _sample_goal(self) -> np.ndarray:
+        return self.hole_centre - np.array([0.0, 0.0, TARGET_DEPTH])
+
+    def _camera(self):
+        return tuple(self.hole_centre + np.array([-0.1, 0.0, 0.1])), 1.2, 50.0, -30.0
+
+
+def _build_table(client_id: int) -> int:
+    """A static table with a real hole: four blocks around it and a floor beneath it."""
+    half, hole = TABLE_SIZE / 2, HOLE_SIZE / 2
+    slab_z = TABLE_TOP - HOLE_DEPTH / 2
+    side = (half - hole) / 2  # half-width of the blocks beside the hole
+    blocks = [  # (half extents, centre relative to the table centre)
+        ((side, half, HOLE_DEPTH / 2), (hole + side, 0.0, slab_z)),
+        ((side, half, HOLE_DEPTH / 2), (-hole - side, 0.0, slab_z)),
+        ((hole, side, HOLE_DEPTH / 2), (0.0, hole + side, slab_z)),
+        ((hole, side, HOLE_DEPTH / 2), (0.0, -hole - side, slab_z)),
+    ]
+    base_height = TABLE_THICKNESS - HOLE_DEPTH
+    blocks.append(((half, half, base_height / 2), (0.0, 0.0, TABLE_TOP - HOLE_DEPTH - base_height / 2)))
+    extents = [list(e) for e, _ in blocks]
+    positions = [[TABLE_CENTRE[0] + c[0], TABLE_CENTRE[1] + c[1], c[2]] for _, c in blocks]
+    collision = pybullet.createCollisionShapeArray(
+        [pybullet.GEOM_BOX] * len(blocks),
+        halfExtents=extents,
+        collisionFramePositions=positions,
+        physicsClientId=client_id,
+    )
+    visual = pybullet.createVisualShapeArray(
+        [pybullet.GEOM_BOX] * len(blocks),
+        halfExtents=extents,
+        visualFramePositions=positions,
+        rgbaColors=[[0.94, 0.70, 0.49, 1.0]] * len(blocks),
+        physicsClientId=client_id,
+    )
+    return pybullet.createMultiBody(0.0, collision, visual, [0, 0, 0], physicsClientId=client_id)

@@ -1,0 +1,39 @@
+"""Reacher: bring the end effector (`poi` of the gripper) to a goal (SEED B.1, reference 2).
+
+The start is an end-effector position drawn from START_BOX and reached by inverse kinematics
+for the robot (a point the robot cannot reach is drawn again); the goal is drawn from
+GOAL_BOX, each axis independently (the authors drew one scalar for all three).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hcp_bench.envs.goal_env import GoalEnv
+from hcp_bench.envs.robot_model import RobotModel
+
+START_BOX = (np.array([0.3, -0.2, 0.5]), np.array([0.6, 0.2, 0.7]))
+GOAL_BOX = (np.array([0.3, -0.3, -0.1]), np.array([0.6, 0.3, 0.3]))
+START_DRAWS = 20
+
+
+class ReacherEnv(GoalEnv):
+    task = "reacher"
+    default_split = "reacher-E"
+    tool = "gripper"
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._last_start: dict[str, np.ndarray] = {}
+
+    def _start_configuration(self, model: RobotModel) -> np.ndarray:
+        for _ in range(START_DRAWS):
+            point = self.np_random.uniform(*START_BOX)
+            q = model.inverse_kinematics(point, self.np_random, initial=self._last_start.get(model.spec.robot_id))
+            if q is not None:
+                self._last_start[model.spec.robot_id] = q  # warm start for this robot's next episode
+                return q
+        raise RuntimeError(f"robot {model.spec.robot_id} reaches none of {START_DRAWS} start points")
+
+    def _sample_goal(self) -> np.ndarray:
+        return self.np_random.uniform(*GOAL_BOX)

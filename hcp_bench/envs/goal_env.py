@@ -64,6 +64,8 @@ class GoalEnv(RobotEnv):
             }
         )
         self.goal = np.zeros(3)
+        self.episode = 0
+        """Counts resets, so that controllers can tell a new episode."""
         self._models: dict[str, RobotModel] = {}
 
     # -- what a task defines ------------------------------------------------------------------
@@ -86,6 +88,7 @@ class GoalEnv(RobotEnv):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self.episode += 1
         self._switch_robot(self._choose_robot(options))
         self._arrange_scene()
         q = self._start_configuration(self.robot_model())

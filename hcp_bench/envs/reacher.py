@@ -22,16 +22,10 @@ class ReacherEnv(GoalEnv):
     default_split = "reacher-E"
     tool = "gripper"
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self._last_start: dict[str, np.ndarray] = {}
-
     def _start_configuration(self, model: RobotModel) -> np.ndarray:
         for _ in range(START_DRAWS):
-            point = self.np_random.uniform(*START_BOX)
-            q = model.inverse_kinematics(point, self.np_random, initial=self._last_start.get(model.spec.robot_id))
+            q = model.inverse_kinematics(self.np_random.uniform(*START_BOX), self.np_random)
             if q is not None:
-                self._last_start[model.spec.robot_id] = q  # warm start for this robot's next episode
                 return q
         raise RuntimeError(f"robot {model.spec.robot_id} reaches none of {START_DRAWS} start points")
 

@@ -13,6 +13,7 @@ from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.model import pinocchio_model
 
 WORLD_ALIGNED = pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED
+MAX_STEP = 0.1  # rad per inverse-kinematics iteration
 
 
 class RobotModel:
@@ -28,6 +29,7 @@ class RobotModel:
         self.lower = self.model.lowerPositionLimit.copy()
         self.upper = self.model.upperPositionLimit.copy()
         self.damping = np.asarray(spec.damping)
+        self.joints = [self.model.getJointId(name) for name in spec.actuated_joints]
         self.friction = np.asarray(spec.friction)
 
     @property
@@ -64,23 +66,54 @@ class RobotModel:
         rng: np.random.Generator,
         *,
         initial: np.ndarray | None = None,
+        axis: np.ndarray | None = None,
+        weights: np.ndarray | None = None,
+        floor: float | None = None,
         attempts: int = 6,
         tolerance: float = 1e-4,
-        iterations: int = 150,
+        iterations: int = 300,
+        best_effort: bool = False,
     ) -> np.ndarray | None:
         """A configuration within the joint limits that puts `poi` at `target`, or None.
 
-        Damped least squares from `initial` (default q = 0), then from random configurations.
+        With `axis`, `poi`'s z axis must also point along it (turning about it is free).
+        `weights` (per joint, >= 0) share the motion out: a joint of weight 0 stays where it
+        starts. With `floor`, the origins of the joints after the first and before the last two
+        stay above that height (a table under the arm; the wrist may go lower). Damped least squares from `initial` (default q = 0), then from random
+        configurations. `best_effort=True` returns the closest configuration found instead of
+        None when no attempt reaches `tolerance`.
         """
+        weights = np.ones(self.dof) if weights is None else np.asarray(weights, dtype=float)
         starts = [np.zeros(self.dof) if initial is None else np.asarray(initial, dtype=float)]
-        starts += [rng.uniform(0.5 * self.lower, 0.5 * self.upper) for _ in range(attempts - 1)]
+        starts += [
+            np.where(weights > 0, rng.uniform(0.5 * self.lower, 0.5 * self.upper), starts[0])
+            for _ in range(attempts - 1)
+        ]
+        best, best_error = None, np.inf
         for q in starts:
             q = np.clip(q, self.lower, self.upper)
             for _ in range(iterations):
-                error = target - self.poi_position(q)
-                if np.linalg.norm(error) < tolerance:
+                position, rotation = self.poi_pose(q)
+                error = target - position
+                jacobian = self.poi_jacobian(q)
+                rows = jacobian[:3]
+                if axis is not None:
+                    error = np.r_[error, np.cross(rotation[:, 2], axis)]
+                    rows = jacobian
+                if floor is not None:
+                    for joint in self.joints[1:-2]:
+                        height = self.data.oMi[joint].translation[2]
+                        if height < floor:
+                            lift = pinocchio.getJointJacobian(self.model, self.data, joint, WORLD_ALIGNED)[2]
+                            error = np.r_[error, floor - height]
+                            rows = np.vstack([rows, lift])
+                if np.linalg.norm(error) < best_error:
+                    best, best_error = q, np.linalg.norm(error)
+                if best_error < tolerance:
                     return q
-                jacobian = self.poi_jacobian(q)[:3]
-                step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + 1e-4 * np.eye(3), error)
+                weighted = rows * weights
+                step = weighted.T @ np.linalg.solve(weighted @ rows.T + 1e-4 * np.eye(len(rows)), error)
+                # short steps follow the error down to a solution near the start
+                step *= min(1.0, MAX_STEP / (np.abs(step).max() + 1e-12))
                 q = np.clip(q + step, self.lower, self.upper)
-        return None
+        return best if best_effort else None

@@ -1,0 +1,123 @@
+"""The oracle: a model-based controller that knows the robot exactly (the ceiling row).
+
+It reads the true joint state from the simulator (not the noisy observation) and uses the
+robot's true Pinocchio model (lengths, masses, armature, friction), acting through the env's
+own torque actions and limits. It plans with inverse kinematics inside the joint limits, then
+tracks the plan with computed-torque control and gravity, Coriolis and friction compensation:
+
+    tau = M (Kp (q* - q) - Kd qd) + h(q, qd) + f tanh((q* - q) / w)
+
+The plan moves mostly the joints that can move: a joint whose dry friction takes most of its
+torque limit gets little of the motion, one whose friction exceeds it none, and a joint that
+damping keeps slow gets less (IK weights (1 - f / tau_max)^2 min(1, v_max / FAST_JOINT) with
+v_max = (tau_max - f) / c).
+
+- reacher: q* puts `poi` on the goal;
+- peg insertion: a script of waypoints, each with the peg upright (its tilt constrained by the
+  IK, its turn about the vertical free): from the start straight to above the hole (at least
+  TRANSIT_HEIGHT above the table), and down the vertical through the hole to the target, every
+  TRANSIT_SPACING on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. The next
+  waypoint is taken when `poi` is within TRANSIT_REACHED (INSERTION_REACHED near the hole)
+  of the current one.
+
+Where no configuration reaches a point (the goal is outside this robot's workspace), the
+closest point IK finds is the target: the oracle does its best and fails honestly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hcp_bench.envs.goal_env import GoalEnv
+
+POSITION_GAIN = 100.0  # 1/s^2 per joint: 10 rad/s of bandwidth, well inside 50 Hz control
+VELOCITY_GAIN = 2.0 * np.sqrt(POSITION_GAIN)
+FRICTION_WIDTH = 0.01  # rad of joint error over which the friction feed-forward turns on
+TRANSIT_HEIGHT = 0.12  # m above the table top, at least, for moving across it
+APPROACH_HEIGHT = 0.04  # m above the table top where the insertion starts
+TRANSIT_SPACING = 0.1  # m between waypoints in the open
+INSERTION_SPACING = 0.02  # m between waypoints from the approach down
+TRANSIT_REACHED = 0.05  # m
+INSERTION_REACHED = 0.005  # m
+ARM_CLEARANCE = 0.06  # m above the table top for the arm's joints but the last two
+BRANCH_TOLERANCE = 0.002  # m
+FAST_JOINT = 2.0  # rad/s: a joint that damping keeps slower than this gets less of the motion
+UP = np.array([0.0, 0.0, 1.0])
+
+
+class OracleController:
+    """`act(observation)` for a reacher or peg-insertion env (the observation is not used)."""
+
+    def __init__(self, env, seed: int = 0) -> None:
+        self.env: GoalEnv = env.unwrapped
+        if not isinstance(self.env, GoalEnv):
+            raise ValueError("the oracle controls the manipulator tasks (Reacher, PegInsertion)")
+        self.peg = self.env.task.startswith("peg")
+        self.rng = np.random.default_rng(seed)
+        self._episode = None
+        self.waypoints: list[tuple[np.ndarray, np.ndarray, float]] = []
+        """(poi position, joint configuration, how close counts as reached) still ahead."""
+
+    def _plan(self) -> None:
+        env = self.env
+        model = env.robot_model()
+        q, _ = env.robot.joint_state()
+        goal = env.goal
+        if self.peg:
+            start = model.poi_position(q)
+            table_top = env.hole_centre[2]
+            # straight in over the hole at the start's height folds the arm first, which is what
+            # a heavy arm can do (lifting a fully extended one is often beyond its torques)
+            above_hole = np.r_[goal[:2], max(start[2], table_top + TRANSIT_HEIGHT)]
+            approach = np.r_[goal[:2], table_top + APPROACH_HEIGHT]
+            transit = _path([start, above_hole, approach], TRANSIT_SPACING)[1:]
+            insertion = _path([approach, goal], INSERTION_SPACING)[1:]
+            points = transit + insertion
+            tolerances = [TRANSIT_REACHED] * (len(transit) - 1) + [INSERTION_REACHED] * (len(insertion) + 1)
+            axis, floor = UP, table_top + ARM_CLEARANCE
+        else:
+            points, tolerances, axis, floor = [goal], [INSERTION_REACHED], None, None
+        spare = np.clip(1.0 - model.friction / env.robot.torque_limits, 0.0, 1.0)
+        top_speed = spare * env.robot.torque_limits / model.damping  # rad/s where damping eats the rest
+        mobility = spare**2 * np.minimum(1.0, top_speed / FAST_JOINT)
+        self.waypoints = []
+        for point, tolerance in zip(points, tolerances):
+            # where the point is out of reach, the nearest configuration found
+            # stay on the current branch where it gets close, else search from random starts
+            options = dict(initial=q, axis=axis, weights=mobility, floor=floor, best_effort=True)
+            solution = model.inverse_kinematics(point, self.rng, attempts=1, **options)
+            near_hole = tolerance == INSERTION_REACHED and self.peg  # never swing the arm round there
+            if not near_hole and np.linalg.norm(model.poi_position(solution) - point) > BRANCH_TOLERANCE:
+                solution = model.inverse_kinematics(point, self.rng, **options)
+            self.waypoints.append((point, solution, tolerance))
+            q = solution
+
+    def act(self, observation=None) -> np.ndarray:
+        env = self.env
+        if env.episode != self._episode:
+            self._episode = env.episode
+            self._plan()
+        model = env.robot_model()
+        q, qd = env.robot.joint_state()
+        position = model.poi_position(q)
+        while len(self.waypoints) > 1 and np.linalg.norm(position - self.waypoints[0][0]) < self.waypoints[0][2]:
+            self.waypoints.pop(0)
+        target = self.waypoints[0][1]
+        error = target - q
+        torque = (
+            model.mass_matrix(q) @ (POSITION_GAIN * error - VELOCITY_GAIN * qd)
+            + model.nonlinear_effects(q, qd)
+            + model.friction * np.tanh(error / FRICTION_WIDTH)
+        )
+        action = np.zeros(env.action_space.shape)
+        action[: model.dof] = np.clip(torque / env.robot.torque_limits, -1.0, 1.0)
+        return action.astype(env.action_space.dtype)
+
+
+def _path(corners: list[np.ndarray], spacing: float) -> list[np.ndarray]:
+    """Points along the polyline through `corners`, at most `spacing` apart (corners included)."""
+    points = [corners[0]]
+    for a, b in zip(corners, corners[1:]):
+        count = max(1, int(np.ceil(np.linalg.norm(b - a) / spacing)))
+        points += [a + (b - a) * k / count for k in range(1, count + 1)]
+    return points

@@ -79,9 +79,10 @@ class RobotModel:
         With `axis`, `poi`'s z axis must also point along it (turning about it is free).
         `weights` (per joint, >= 0) share the motion out: a joint of weight 0 stays where it
         starts. With `floor`, the origins of the joints after the first and before the last two
-        stay above that height (a table under the arm; the wrist may go lower). Damped least squares from `initial` (default q = 0), then from random
-        configurations. `best_effort=True` returns the closest configuration found instead of
-        None when no attempt reaches `tolerance`.
+        stay above that height (a table under the arm; the wrist may go lower). Damped least
+        squares in short steps from `initial` (default q = 0), then from random configurations.
+        `best_effort=True` returns the closest configuration found instead of None when no
+        attempt reaches `tolerance`.
         """
         weights = np.ones(self.dof) if weights is None else np.asarray(weights, dtype=float)
         starts = [np.zeros(self.dof) if initial is None else np.asarray(initial, dtype=float)]

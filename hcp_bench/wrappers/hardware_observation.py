@@ -18,11 +18,12 @@ from hcp_bench.encoding import DYNAMICS_DIM, KINEMATIC_DIM, dynamics_encoding, k
 KINDS = ("kinematic", "kinematic_world", "dynamics", "random", "robot_index")
 
 
-class HardwareObservation(gymnasium.ObservationWrapper):
+class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstructorArgs):
     def __init__(self, env: gymnasium.Env, kind: str = "kinematic") -> None:
         if kind not in KINDS:
             raise ValueError(f"kind: expected one of {list(KINDS)}, got {kind!r}")
-        super().__init__(env)
+        gymnasium.utils.RecordConstructorArgs.__init__(self, kind=kind)
+        gymnasium.ObservationWrapper.__init__(self, env)
         base = env.observation_space
         if isinstance(base, spaces.Dict):
             entries = dict(base.spaces)
@@ -72,7 +73,8 @@ class HardwareObservation(gymnasium.ObservationWrapper):
 
     def observation(self, observation):
         entries = dict(observation) if self._dict_input else {"observation": observation}
-        entries["hardware"] = self.hardware()
+        hardware = self.hardware()
+        entries["hardware"] = hardware if isinstance(hardware, int) else hardware.copy()
         return entries
 
     def compute_reward(self, achieved_goal, desired_goal, info):

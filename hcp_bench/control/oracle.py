@@ -17,8 +17,8 @@ v_max = (tau_max - f) / c).
   IK, its turn about the vertical free): from the start straight to above the hole (at least
   TRANSIT_HEIGHT above the table), and down the vertical through the hole to the target, every
   TRANSIT_SPACING on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. The next
-  waypoint is taken when `poi` is within TRANSIT_REACHED (INSERTION_REACHED near the hole)
-  of the current one.
+  waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (ALIGNED at the
+  hole's mouth, INSIDE_REACHED inside the hole, whose walls guide the peg).
 
 Where no configuration reaches a point (the goal is outside this robot's workspace), the
 closest point IK finds is the target: the oracle does its best and fails honestly.
@@ -30,15 +30,17 @@ import numpy as np
 
 from hcp_bench.envs.goal_env import GoalEnv
 
-POSITION_GAIN = 100.0  # 1/s^2 per joint: 10 rad/s of bandwidth, well inside 50 Hz control
+POSITION_GAIN = 200.0  # 1/s^2 per joint: 14 rad/s of bandwidth, inside 50 Hz control
 VELOCITY_GAIN = 2.0 * np.sqrt(POSITION_GAIN)
-FRICTION_WIDTH = 0.01  # rad of joint error over which the friction feed-forward turns on
-TRANSIT_HEIGHT = 0.12  # m above the table top, at least, for moving across it
+FRICTION_WIDTH = 0.002  # rad of joint error over which the friction feed-forward turns on
+TRANSIT_HEIGHT = 0.06  # m above the table top, at least, for moving across it
 APPROACH_HEIGHT = 0.04  # m above the table top where the insertion starts
 TRANSIT_SPACING = 0.1  # m between waypoints in the open
 INSERTION_SPACING = 0.02  # m between waypoints from the approach down
 TRANSIT_REACHED = 0.05  # m
 INSERTION_REACHED = 0.005  # m
+ALIGNED = 0.004  # m at the approach point above the hole
+INSIDE_REACHED = 0.015  # m for the waypoints down the hole
 ARM_CLEARANCE = 0.06  # m above the table top for the arm's joints but the last two
 BRANCH_TOLERANCE = 0.002  # m
 FAST_JOINT = 2.0  # rad/s: a joint that damping keeps slower than this gets less of the motion
@@ -73,7 +75,8 @@ class OracleController:
             transit = _path([start, above_hole, approach], TRANSIT_SPACING)[1:]
             insertion = _path([approach, goal], INSERTION_SPACING)[1:]
             points = transit + insertion
-            tolerances = [TRANSIT_REACHED] * (len(transit) - 1) + [INSERTION_REACHED] * (len(insertion) + 1)
+            # precise at the hole's mouth; inside, the walls guide the peg
+            tolerances = [TRANSIT_REACHED] * (len(transit) - 1) + [ALIGNED] + [INSIDE_REACHED] * len(insertion)
             axis, floor = UP, table_top + ARM_CLEARANCE
         else:
             points, tolerances, axis, floor = [goal], [INSERTION_REACHED], None, None
@@ -86,10 +89,11 @@ class OracleController:
             # stay on the current branch where it gets close, else search from random starts
             options = dict(initial=q, axis=axis, weights=mobility, floor=floor, best_effort=True)
             solution = model.inverse_kinematics(point, self.rng, attempts=1, **options)
-            near_hole = tolerance == INSERTION_REACHED and self.peg  # never swing the arm round there
+            near_hole = self.peg and tolerance in (ALIGNED, INSIDE_REACHED)  # never swing the arm round there
             if not near_hole and np.linalg.norm(model.poi_position(solution) - point) > BRANCH_TOLERANCE:
                 solution = model.inverse_kinematics(point, self.rng, **options)
-            self.waypoints.append((point, solution, tolerance))
+            # reached means at the planned pose (where the point is out of reach, the nearest)
+            self.waypoints.append((model.poi_position(solution), solution, tolerance))
             q = solution
 
     def act(self, observation=None) -> np.ndarray:

@@ -36,6 +36,7 @@ class RobotEnv(gymnasium.Env):
     family: str = "manipulator"
     default_split: str | None = None
     tool: str = "gripper"
+    default_physics = PhysicsSettings()
 
     def __init__(
         self,
@@ -52,7 +53,7 @@ class RobotEnv(gymnasium.Env):
         split = split if split is not None or robot is not None else self.default_split
         self.pool: RobotPool = make_pool(self.task, split, pool, robot, self.family)
         self.render_mode = render_mode
-        self.physics = physics or PhysicsSettings()
+        self.physics = physics or self.default_physics
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.physics.control_period)}
         self.client_id = connect(SimulationSettings(time_step=self.physics.time_step))
         self.robot: LoadedRobot | None = None

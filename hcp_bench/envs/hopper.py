@@ -42,16 +42,11 @@ class HopperEnv(RobotEnv):
     task = "hopper"
     family = "hopper"
     default_split = "hopper"
+    default_physics = PhysicsSettings(substeps=4)
 
-    def __init__(
-        self,
-        split: str | None = None,
-        pool: str = "train",
-        robot: str | RobotSpec | None = None,
-        render_mode: str | None = None,
-        physics: PhysicsSettings | None = None,
-    ) -> None:
-        super().__init__(split, pool, robot, render_mode, physics or PhysicsSettings(substeps=4))
+    def __init__(self, *args, **kwargs) -> None:
+        """Arguments as `RobotEnv`'s: `split`, `pool`, `robot`, `render_mode`, `physics`."""
+        super().__init__(*args, **kwargs)
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         high = np.r_[np.full(5, np.inf), np.full(6, VELOCITY_CLIP)]
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)

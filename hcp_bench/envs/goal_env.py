@@ -5,8 +5,8 @@ chain order, with U[-0.02, 0.02] noise on the real joints' entries; padded slots
 `achieved_goal` (the `poi` position) and `desired_goal`. Actions are 7 numbers in [-1, 1]; the
 first DOF of them, times each joint's torque limit, are the torques (the rest are ignored).
 Reward `sgn(eps - |poi - goal|) - beta |a|^2` over the real action entries; success within
-eps = 0.02 m. Training episodes run 200 steps (the registration's time limit); `mode="eval"`
-ends an episode at the first success.
+eps = 0.02 m. Training episodes run 200 steps (`registration.EPISODE_STEPS`, the registered
+time limit); `mode="eval"` ends an episode at the first success.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import numpy as np
 from gymnasium import spaces
 
 from hcp_bench.envs.base import PhysicsSettings, RobotEnv
-from hcp_bench.envs.registration import EPISODE_STEPS  # noqa: F401  (documented here)
 from hcp_bench.envs.robot_model import RobotModel
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import MAX_JOINTS

@@ -14,6 +14,7 @@ from hcp_bench.sim.model import pinocchio_model
 
 WORLD_ALIGNED = pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED
 MAX_STEP = 0.1  # rad per inverse-kinematics iteration
+TILT_WEIGHT = 0.05  # m per unit of sin(tilt) when ranking best-effort configurations
 
 
 class RobotModel:
@@ -76,7 +77,8 @@ class RobotModel:
     ) -> np.ndarray | None:
         """A configuration within the joint limits that puts `poi` at `target`, or None.
 
-        With `axis`, `poi`'s z axis must also point along it (turning about it is free).
+        With `axis`, `poi`'s z axis should also point along it (turning about it is free), as
+        far as the motion left after the position allows (a secondary task).
         `weights` (per joint, >= 0) share the motion out: a joint of weight 0 stays where it
         starts. With `floor`, the origins of the joints after the first and before the last two
         stay above that height (a table under the arm; the wrist may go lower). Damped least
@@ -98,9 +100,6 @@ class RobotModel:
                 error = target - position
                 jacobian = self.poi_jacobian(q)
                 rows = jacobian[:3]
-                if axis is not None:
-                    error = np.r_[error, np.cross(rotation[:, 2], axis)]
-                    rows = jacobian
                 if floor is not None:
                     for joint in self.joints[1:-2]:
                         height = self.data.oMi[joint].translation[2]
@@ -108,12 +107,22 @@ class RobotModel:
                             lift = pinocchio.getJointJacobian(self.model, self.data, joint, WORLD_ALIGNED)[2]
                             error = np.r_[error, floor - height]
                             rows = np.vstack([rows, lift])
-                if np.linalg.norm(error) < best_error:
-                    best, best_error = q, np.linalg.norm(error)
-                if best_error < tolerance:
+                tilt = np.cross(rotation[:, 2], axis) if axis is not None else np.zeros(3)
+                score = np.linalg.norm(error) + TILT_WEIGHT * np.linalg.norm(tilt)
+                if score < best_error:
+                    best, best_error = q, score
+                if np.linalg.norm(np.r_[error, tilt]) < tolerance:
                     return q
+                # the position (and the floor) first; the axis with what motion is left
                 weighted = rows * weights
-                step = weighted.T @ np.linalg.solve(weighted @ rows.T + 1e-4 * np.eye(len(rows)), error)
+                gain = weighted.T @ np.linalg.inv(weighted @ rows.T + 1e-4 * np.eye(len(rows)))
+                step = gain @ error
+                if axis is not None:
+                    free = (np.eye(self.dof) - gain @ rows) * weights
+                    turning = jacobian[3:]
+                    step += free @ turning.T @ np.linalg.solve(
+                        turning @ free @ turning.T + 1e-3 * np.eye(3), tilt - turning @ step
+                    )
                 # short steps follow the error down to a solution near the start
                 step *= min(1.0, MAX_STEP / (np.abs(step).max() + 1e-12))
                 q = np.clip(q + step, self.lower, self.upper)

@@ -56,9 +56,8 @@ def main() -> None:
     for env_id, kwargs, robot in ENVS:
         env = gymnasium.make(env_id, robot=robot, **kwargs).unwrapped
         rng = np.random.default_rng(0)
-        actions = rng.uniform(-1, 1, (args.steps,) + env.action_space.shape).astype(np.float32)
-        if "Hopper" in env_id:
-            actions *= 0.1  # keep the hopper up (a fallen one steps as fast, but not as Gym would)
+        # 30 % of the torque range: the arm moves without flailing, so both loops see alike contacts
+        actions = 0.3 * rng.uniform(-1, 1, (args.steps,) + env.action_space.shape).astype(np.float32)
         results = {"env": [], "raw": []}
         for _ in range(3):  # alternate, keep the best of three of each
             env.reset(seed=0)

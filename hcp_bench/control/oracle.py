@@ -13,9 +13,10 @@ damping keeps slow gets less (IK weights (1 - f / tau_max)^2 min(1, v_max / FAST
 v_max = (tau_max - f) / c).
 
 - reacher: q* puts `poi` on the goal;
-- peg insertion: a script of waypoints, each with the peg upright (its tilt constrained by the
-  IK, its turn about the vertical free): from the start straight to above the hole (at least
-  TRANSIT_HEIGHT above the table), and down the vertical through the hole to the target, every
+- peg insertion: a script of waypoints, each with the peg as upright as the motion left after
+  the position allows (a secondary IK task; its turn about the vertical is free), the arm's
+  joints above the table: from the start straight to above the hole (at least TRANSIT_HEIGHT
+  above the table), and down the vertical through the hole to the target, every
   TRANSIT_SPACING on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. The next
   waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (ALIGNED at the
   hole's mouth, INSIDE_REACHED inside the hole, whose walls guide the peg).

@@ -57,7 +57,6 @@ class RobotEnv(gymnasium.Env):
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.physics.control_period)}
         self.client_id = connect(SimulationSettings(time_step=self.physics.time_step))
         self.robot: LoadedRobot | None = None
-        self._scenery_built = False
 
     # -- robots ---------------------------------------------------------------------------
     @property

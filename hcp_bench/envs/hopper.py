@@ -63,6 +63,7 @@ class HopperEnv(RobotEnv):
                 for j in range(pybullet.getNumJoints(self.robot.body_id, physicsClientId=self.client_id))
             }
             self._root = [names[name] for name in ROOT_JOINTS]
+            self._all_joints = self._root + list(self.robot.joint_indices)
             for link in names.values():
                 pybullet.changeDynamics(
                     self.robot.body_id, link, lateralFriction=FLOOR_FRICTION, physicsClientId=self.client_id
@@ -70,9 +71,8 @@ class HopperEnv(RobotEnv):
 
     def _state(self) -> tuple[np.ndarray, np.ndarray]:
         """Gym's qpos and qvel: (x, z, pitch, thigh, leg, foot) and their velocities."""
-        roots = pybullet.getJointStates(self.robot.body_id, self._root, physicsClientId=self.client_id)
-        q, qd = self.robot.joint_state()
-        return np.r_[[s[0] for s in roots], q], np.r_[[s[1] for s in roots], qd]
+        states = pybullet.getJointStates(self.robot.body_id, self._all_joints, physicsClientId=self.client_id)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def _observation(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         return np.r_[qpos[1:], np.clip(qvel, -VELOCITY_CLIP, VELOCITY_CLIP)]
@@ -95,14 +95,15 @@ class HopperEnv(RobotEnv):
         for index, q, qd in zip(self._root, qpos[:3], qvel[:3]):
             pybullet.resetJointState(self.robot.body_id, index, q, qd, physicsClientId=self.client_id)
         self.robot.reset_joint_state(qpos[3:], qvel[3:])
+        self._x = qpos[0]
         return self._observation(qpos, qvel), {"robot_id": self.robot_spec.robot_id}
 
     def step(self, action):
         action = self._check_action(action)
-        x_before = self._state()[0][0]
         self.robot.step(action * self.robot.torque_limits, self.physics.substeps)
         qpos, qvel = self._state()
-        velocity = (qpos[0] - x_before) / self.physics.control_period
+        velocity = (qpos[0] - self._x) / self.physics.control_period
+        self._x = qpos[0]
         control_cost = CONTROL_COST * float(action @ action)
         healthy = self._healthy(qpos, qvel)
         reward = velocity + HEALTHY_REWARD - control_cost

@@ -12,7 +12,7 @@ from hcp_bench.robots.bank import load_bank
 from hcp_bench.sim import SimulationSettings, connect, load_robot
 from hcp_bench.sim.bullet import pybullet
 
-SPEED_BOUND = 60.0  # rad/s (the fastest seen in 1000 robots x 200 random actions is recorded in docs)
+SPEED_BOUND = 80.0  # rad/s; the fastest joint over 1000 robots per family was 60.7 (docs/envs.md)
 STEPS = 200
 
 

@@ -103,7 +103,8 @@ class KinematicEncoder:
             offset = o - o_prev if world else r_prev.T @ (o - o_prev)
             slot = index - 1 if index < len(frames) - 1 else MAX_JOINTS
             slots[slot] = np.concatenate([offset, euler_xyz(r_prev.T @ r)])
-        return slots.reshape(-1) + 0.0  # no negative zeros
+        slots[np.abs(slots) < 1e-12] = 0.0  # rounding noise of the frame products, and -0.0
+        return slots.reshape(-1)
 
 
 def kinematic_encoder(

@@ -25,10 +25,7 @@ from hcp_bench.robots import render_urdf
 from hcp_bench.robots.bank import load_bank
 from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO
 from hcp_bench.sim import pinocchio_model
-
-
-def _symmetric(upper: np.ndarray) -> np.ndarray:
-    return np.triu(upper) + np.triu(upper, 1).T  # pinocchio.crba fills the upper triangle
+from hcp_bench.sim.model import mass_matrix
 
 
 def _geared_mass_matrix(spec, q_chain: np.ndarray) -> np.ndarray:
@@ -48,8 +45,7 @@ def _geared_mass_matrix(spec, q_chain: np.ndarray) -> np.ndarray:
             angle = -ARMATURE_GEAR_RATIO * q[joint.idx_q]
             q[rotor.idx_q : rotor.idx_q + 2] = np.cos(angle), np.sin(angle)
             gear[rotor.idx_v, chain.joints[j].idx_v] = -ARMATURE_GEAR_RATIO
-    matrix = _symmetric(pinocchio.crba(full, full.createData(), q))
-    return gear.T @ matrix @ gear
+    return gear.T @ mass_matrix(full, q) @ gear
 
 
 def _disc_mass_matrix(spec, q_chain: np.ndarray) -> np.ndarray:
@@ -60,7 +56,7 @@ def _disc_mass_matrix(spec, q_chain: np.ndarray) -> np.ndarray:
         inertia.inertia = inertia.inertia + np.diag([armature / 2, armature / 2, armature])
         model.inertias[model.getJointId(joint)] = inertia
     model.armature = np.zeros(model.nv)
-    return _symmetric(pinocchio.crba(model, model.createData(), q_chain))
+    return mass_matrix(model, q_chain)
 
 
 def _errors(emulated: np.ndarray, true: np.ndarray, offset: int) -> tuple[float, np.ndarray]:
@@ -86,7 +82,7 @@ def main() -> None:
             offset = model.nv - spec.dof
             for _ in range(args.configurations):
                 q = rng.uniform(-1.5, 1.5, model.nq)
-                true = _symmetric(pinocchio.crba(model, model.createData(), q))
+                true = mass_matrix(model, q)
                 matrix, diagonal = _errors(_geared_mass_matrix(spec, q), true, offset)
                 rotor.append(matrix)
                 rotor_diagonal.extend(diagonal)

@@ -17,10 +17,10 @@ import numpy as np
 from gymnasium import spaces
 
 from hcp_bench.envs.base import PhysicsSettings, RobotEnv
+from hcp_bench.robots.hopper_geometry import standing_height
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
 
-FOOT_HEIGHT = 0.1
 HEALTHY_HEIGHT = 0.7
 HEALTHY_PITCH = 0.2
 HEALTHY_STATE = 100.0
@@ -30,12 +30,6 @@ HEALTHY_REWARD = 1.0
 RESET_NOISE = 5e-3
 FLOOR_FRICTION = 0.9
 ROOT_JOINTS = ("rootx", "rootz", "rooty")
-
-
-def standing_height(spec: RobotSpec) -> float:
-    """Height of the torso's centre when the hopper stands straight with its foot at 0.1 m."""
-    lengths = spec.link_lengths
-    return FOOT_HEIGHT + lengths["leg"] + lengths["thigh"] + lengths["torso"] / 2
 
 
 class HopperEnv(RobotEnv):

@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio
 
 from hcp_bench.robots.spec import RobotSpec
-from hcp_bench.sim.model import pinocchio_model
+from hcp_bench.sim.model import mass_matrix, pinocchio_model
 
 WORLD_ALIGNED = pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED
 MAX_STEP = 0.1  # rad per inverse-kinematics iteration
@@ -54,8 +54,7 @@ class RobotModel:
         return pinocchio.computeGeneralizedGravity(self.model, self.data, q)
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        upper = pinocchio.crba(self.model, self.data, q)
-        return np.triu(upper) + np.triu(upper, 1).T
+        return mass_matrix(self.model, q, self.data)
 
     def nonlinear_effects(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Coriolis, centrifugal and gravity torques."""
@@ -120,8 +119,10 @@ class RobotModel:
                 if axis is not None:
                     free = (np.eye(self.dof) - gain @ rows) * weights
                     turning = jacobian[3:]
-                    step += free @ turning.T @ np.linalg.solve(
-                        turning @ free @ turning.T + 1e-3 * np.eye(3), tilt - turning @ step
+                    step += (
+                        free
+                        @ turning.T
+                        @ np.linalg.solve(turning @ free @ turning.T + 1e-3 * np.eye(3), tilt - turning @ step)
                     )
                 # short steps follow the error down to a solution near the start
                 step *= min(1.0, MAX_STEP / (np.abs(step).max() + 1e-12))

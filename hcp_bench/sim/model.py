@@ -22,3 +22,12 @@ def pinocchio_model(spec: RobotSpec, tool: str = "gripper") -> pinocchio.Model:
         armature[model.joints[model.getJointId(joint)].idx_v] = value
     model.armature = armature
     return model
+
+
+def mass_matrix(model: pinocchio.Model, q: np.ndarray, data: pinocchio.Data | None = None) -> np.ndarray:
+    """The full (symmetric) joint-space inertia matrix, armature included.
+
+    `pinocchio.crba` fills only the upper triangle.
+    """
+    upper = pinocchio.crba(model, data or model.createData(), q)
+    return np.triu(upper) + np.triu(upper, 1).T

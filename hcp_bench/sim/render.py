@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hcp_bench.robots.hopper_geometry import standing_height
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.loading import connect, load_robot
@@ -19,9 +20,7 @@ def render_robot(spec: RobotSpec, tool: str = "gripper", width: int = 480, heigh
     try:
         robot = load_robot(spec, client_id, tool)
         if spec.family == "hopper":
-            lengths = spec.link_lengths
-            standing = 0.1 + lengths["leg"] + lengths["thigh"] + lengths["torso"] / 2
-            pybullet.resetJointState(robot.body_id, 1, standing, physicsClientId=client_id)
+            pybullet.resetJointState(robot.body_id, 1, standing_height(spec), physicsClientId=client_id)
             target, distance, yaw, pitch = (0.0, 0.0, _HOPPER_HEIGHT / 2), 2.6, 0.0, -5.0
         else:
             target, distance, yaw, pitch = (0.45, 0.1, 0.3), 1.5, 35.0, -25.0

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hcp_bench.robots.bank import load_bank
+from hcp_bench.robots.hopper_geometry import standing_height
 from hcp_bench.sim import SimulationSettings, connect, load_robot
 from hcp_bench.sim.bullet import pybullet
 
@@ -34,10 +35,7 @@ def _max_speed(spec, substeps, rng):
         if spec.family == "hopper":  # on a floor, from standing
             plane = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=client)
             pybullet.createMultiBody(0, plane, physicsClientId=client)
-            lengths = spec.link_lengths
-            pybullet.resetJointState(
-                robot.body_id, 1, 0.1 + lengths["leg"] + lengths["thigh"] + lengths["torso"] / 2, physicsClientId=client
-            )
+            pybullet.resetJointState(robot.body_id, 1, standing_height(spec), physicsClientId=client)
         fastest = 0.0
         for _ in range(STEPS):
             robot.step(rng.uniform(-1, 1, robot.dof) * robot.torque_limits, substeps)

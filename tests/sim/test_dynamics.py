@@ -8,6 +8,7 @@ import pytest
 from hcp_bench.robots import sample_robots
 from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO
 from hcp_bench.sim import load_robot, pinocchio_model
+from hcp_bench.sim.model import mass_matrix
 from tests.conftest import nominal_spec
 
 DT = 0.002
@@ -20,9 +21,7 @@ def _zero_gravity(client):
 def _mass_matrix(spec, q=None):
     """Pinocchio's mass matrix, armature included."""
     model = pinocchio_model(spec)
-    q = np.zeros(model.nq) if q is None else q
-    matrix = pinocchio.crba(model, model.createData(), q)
-    return np.triu(matrix) + np.triu(matrix, 1).T
+    return mass_matrix(model, np.zeros(model.nq) if q is None else q)
 
 
 def _spin_base(client, spec, speed=1.0, steps=100, torque0=0.0):

@@ -52,13 +52,9 @@ class HopperEnv(RobotEnv):
         previous = self.robot
         super()._switch_robot(spec)
         if self.robot is not previous:
-            names = {
-                pybullet.getJointInfo(self.robot.body_id, j, physicsClientId=self.client_id)[1].decode(): j
-                for j in range(pybullet.getNumJoints(self.robot.body_id, physicsClientId=self.client_id))
-            }
-            self._root = [names[name] for name in ROOT_JOINTS]
+            self._root = [self.robot.joints[name] for name in ROOT_JOINTS]
             self._all_joints = self._root + list(self.robot.joint_indices)
-            for link in names.values():
+            for link in self.robot.links.values():
                 pybullet.changeDynamics(
                     self.robot.body_id, link, lateralFriction=FLOOR_FRICTION, physicsClientId=self.client_id
                 )

@@ -138,10 +138,6 @@ def write_bank(path: Path = BANK_PATH) -> str:
     return digest
 
 
-def file_sha256(path: Path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
 def recorded_sha256(path: Path = BANK_PATH) -> str:
     """The hash committed beside the bank file."""
     sha_path = _sha_path(path)

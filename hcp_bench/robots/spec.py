@@ -123,11 +123,8 @@ class RobotSpec:
     def from_json(cls, text: str) -> RobotSpec:
         return cls.from_dict(json.loads(text))
 
-    def _key(self) -> str:
-        return self.to_json()
-
     def __hash__(self) -> int:
-        return hash(self._key())
+        return hash(self.to_json())
 
 
 def _check_names(field: str, values: Mapping[str, float], expected: tuple[str, ...]) -> None:

@@ -23,7 +23,7 @@ torques and refreshes the motors each substep. Stepping the client with a bare
 from __future__ import annotations
 
 import xml.etree.ElementTree as ElementTree
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -78,6 +78,10 @@ class LoadedRobot:
     urdf_path: str
     rotor_indices: tuple[int, ...] = ()
     """PyBullet joint indices of the armature rotors, one per actuated joint."""
+    joints: dict[str, int] = field(default_factory=dict)
+    """Every joint's PyBullet index by name (fixed ones and the hopper's root joints too)."""
+    links: dict[str, int] = field(default_factory=dict)
+    """Every link's PyBullet index by name (the base link is -1 and not listed)."""
 
     def __post_init__(self) -> None:
         self._damping = np.asarray(self.spec.damping, dtype=float)
@@ -148,7 +152,7 @@ class LoadedRobot:
         """PyBullet's masses of the named links, as loaded."""
         return {
             name: pybullet.getDynamicsInfo(self.body_id, index, physicsClientId=self.client_id)[0]
-            for name, index in _link_indices(self.body_id, self.client_id).items()
+            for name, index in self.links.items()
         }
 
 
@@ -169,11 +173,13 @@ def load_robot(
         flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
         physicsClientId=client_id,
     )
-    names = {
-        pybullet.getJointInfo(body_id, j, physicsClientId=client_id)[1].decode(): j
+    infos = [
+        pybullet.getJointInfo(body_id, j, physicsClientId=client_id)
         for j in range(pybullet.getNumJoints(body_id, physicsClientId=client_id))
-    }
-    for link in range(-1, pybullet.getNumJoints(body_id, physicsClientId=client_id)):
+    ]
+    names = {info[1].decode(): info[0] for info in infos}
+    links = {info[12].decode(): info[0] for info in infos}
+    for link in range(-1, len(infos)):
         pybullet.changeDynamics(
             body_id, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0, physicsClientId=client_id
         )
@@ -185,8 +191,7 @@ def load_robot(
         forces=[0.0] * len(names),
         physicsClientId=client_id,
     )
-    _check_inertia(spec, tool, body_id, client_id)
-    links = _link_indices(body_id, client_id)
+    _check_inertia(spec, tool, body_id, links, client_id)
     for joint in spec.actuated_joints:
         _gear_rotor(body_id, names[joint], links[f"{joint}_rotor"], client_id)
     return LoadedRobot(
@@ -199,6 +204,8 @@ def load_robot(
         tool=tool,
         urdf_path=str(path),
         rotor_indices=tuple(names[f"{j}_rotor"] for j in spec.actuated_joints),
+        joints=names,
+        links=links,
     )
 
 
@@ -224,21 +231,14 @@ def _gear_rotor(body_id: int, joint_link: int, rotor_link: int, client_id: int) 
     )
 
 
-def _link_indices(body_id: int, client_id: int) -> dict[str, int]:
-    return {
-        pybullet.getJointInfo(body_id, j, physicsClientId=client_id)[12].decode(): j
-        for j in range(pybullet.getNumJoints(body_id, physicsClientId=client_id))
-    }
-
-
-def _check_inertia(spec: RobotSpec, tool: str, body_id: int, client_id: int) -> None:
+def _check_inertia(spec: RobotSpec, tool: str, body_id: int, links: dict[str, int], client_id: int) -> None:
     """Fails loudly where PyBullet did not take the URDF's mass or zeroed an inertia tensor."""
     inertials = {}
     for link in ElementTree.fromstring(render_urdf(spec, tool)).iter("link"):
         inertial = link.find("inertial")
         if inertial is not None:
             inertials[link.get("name")] = float(inertial.find("mass").get("value"))
-    for name, index in _link_indices(body_id, client_id).items():
+    for name, index in links.items():
         mass, _, diagonal = pybullet.getDynamicsInfo(body_id, index, physicsClientId=client_id)[:3]
         expected = inertials.get(name, 0.0)
         if not np.isclose(mass, expected, rtol=1e-6, atol=1e-9):

@@ -45,7 +45,13 @@ INSIDE_REACHED = 0.02  # m for the waypoints down the hole
 ARM_CLEARANCE = 0.06  # m above the table top for the arm's joints but the last two
 BRANCH_TOLERANCE = 0.002  # m
 FAST_JOINT = 2.0  # rad/s: a joint that damping keeps slower than this gets less of the motion
+STALL_STEPS = 10  # control steps (0.2 s) over which `poi` must move STALL_DISTANCE
+STALL_DISTANCE = 0.003  # m
+STALL_MOTION = 0.01  # rad a saturated joint must turn in that time
+STALL_ERROR = 0.02  # rad from its target
+SATURATED = 0.98  # |action| at which a joint has no torque left
 UP = np.array([0.0, 0.0, 1.0])
+PEG_TILT = 0.15  # rad the peg may lean from upright: the hole's walls guide it in
 
 
 class OracleController:
@@ -58,6 +64,10 @@ class OracleController:
         self.peg = self.env.task.startswith("peg")
         self.rng = np.random.default_rng(seed)
         self._episode = None
+        self.locked = np.zeros(0, dtype=bool)
+        """Joints found stuck this episode (saturated and not moving): the plan leaves them where they are."""
+        self._recent: list[tuple[np.ndarray, np.ndarray]] = []
+        """(q, poi position) of the last STALL_STEPS control steps."""
         self.waypoints: list[tuple[np.ndarray, np.ndarray, float]] = []
         """(poi position, joint configuration, how close counts as reached) still ahead."""
 
@@ -83,12 +93,13 @@ class OracleController:
             points, tolerances, axis, floor = [goal], [INSERTION_REACHED], None, None
         spare = np.clip(1.0 - model.friction / env.robot.torque_limits, 0.0, 1.0)
         top_speed = spare * env.robot.torque_limits / model.damping  # rad/s where damping eats the rest
-        mobility = spare**2 * np.minimum(1.0, top_speed / FAST_JOINT)
+        mobility = np.where(self.locked, 0.0, spare**2 * np.minimum(1.0, top_speed / FAST_JOINT))
+        self._ik_options = dict(axis=axis, axis_tolerance=PEG_TILT, weights=mobility, floor=floor, best_effort=True)
         self.waypoints = []
         for point, tolerance in zip(points, tolerances):
             # where the point is out of reach, the nearest configuration found
             # stay on the current branch where it gets close, else search from random starts
-            options = dict(initial=q, axis=axis, weights=mobility, floor=floor, best_effort=True)
+            options = dict(initial=q, **self._ik_options)
             solution = model.inverse_kinematics(point, self.rng, attempts=1, **options)
             near_hole = self.peg and tolerance in (ALIGNED, INSIDE_REACHED)  # never swing the arm round there
             if not near_hole and np.linalg.norm(model.poi_position(solution) - point) > BRANCH_TOLERANCE:
@@ -99,24 +110,70 @@ class OracleController:
 
     def act(self, observation=None) -> np.ndarray:
         env = self.env
+        model = env.robot_model()
         if env.episode != self._episode:
             self._episode = env.episode
+            self.locked = np.zeros(model.dof, dtype=bool)
+            self._recent = []
             self._plan()
-        model = env.robot_model()
         q, qd = env.robot.joint_state()
         position = model.poi_position(q)
         while len(self.waypoints) > 1 and np.linalg.norm(position - self.waypoints[0][0]) < self.waypoints[0][2]:
             self.waypoints.pop(0)
-        target = self.waypoints[0][1]
-        error = target - q
-        torque = (
+        torque = self._torque(model, q, qd)
+        if self._stuck(q, position, torque):
+            self._plan()
+            torque = self._torque(model, q, qd)
+        action = np.zeros(env.action_space.shape)
+        action[: model.dof] = np.clip(torque / env.robot.torque_limits, -1.0, 1.0)
+        return action.astype(env.action_space.dtype)
+
+    def _target(self, model, q: np.ndarray) -> np.ndarray:
+        """The current waypoint's configuration, solved again from where the joints are now.
+
+        Joints that lag behind (slow or stuck) stay behind and the others make up for them; the
+        planned configuration stands where this local solution would end up further away.
+        """
+        point, planned, _ = self.waypoints[0]
+        solution = model.inverse_kinematics(point, self.rng, initial=q, attempts=1, **self._ik_options)
+        miss = np.linalg.norm(model.poi_position(solution) - point)
+        if miss > np.linalg.norm(model.poi_position(planned) - point) + BRANCH_TOLERANCE:
+            return planned
+        return solution
+
+    def _torque(self, model, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        self._target_now = self._target(model, q)
+        error = self._target_now - q
+        return (
             model.mass_matrix(q) @ (POSITION_GAIN * error - VELOCITY_GAIN * qd)
             + model.nonlinear_effects(q, qd)
             + model.friction * np.tanh(error / FRICTION_WIDTH)
         )
-        action = np.zeros(env.action_space.shape)
-        action[: model.dof] = np.clip(torque / env.robot.torque_limits, -1.0, 1.0)
-        return action.astype(env.action_space.dtype)
+
+    def _stuck(self, q: np.ndarray, position: np.ndarray, torque: np.ndarray) -> bool:
+        """Whether joints have got stuck short of their targets (it locks them).
+
+        Stuck: in the last STALL_STEPS `poi` has moved less than STALL_DISTANCE, short of its
+        waypoint, and a joint that pushes with its whole torque limit towards a target
+        STALL_ERROR away has turned less than STALL_MOTION (friction, a load it cannot lift,
+        or a contact holds it).
+        """
+        self._recent = [*self._recent[-(STALL_STEPS - 1) :], (q, position)]
+        point, _, reached = self.waypoints[0]
+        if len(self._recent) < STALL_STEPS or np.linalg.norm(position - point) < reached:
+            return False
+        q_before, position_before = self._recent[0]
+        if np.linalg.norm(position - position_before) > STALL_DISTANCE:
+            return False
+        error = self._target_now - q
+        saturated = np.abs(torque) >= SATURATED * np.asarray(self.env.robot.torque_limits)
+        still = np.abs(q - q_before) < STALL_MOTION
+        stuck = saturated & (np.sign(torque) == np.sign(error)) & still & (np.abs(error) > STALL_ERROR) & ~self.locked
+        if not stuck.any():
+            return False
+        self.locked |= stuck
+        self._recent = []
+        return True
 
 
 def _path(corners: list[np.ndarray], spacing: float) -> list[np.ndarray]:

@@ -67,6 +67,7 @@ class RobotModel:
         *,
         initial: np.ndarray | None = None,
         axis: np.ndarray | None = None,
+        axis_tolerance: float = 0.0,
         weights: np.ndarray | None = None,
         floor: float | None = None,
         attempts: int = 6,
@@ -76,8 +77,9 @@ class RobotModel:
     ) -> np.ndarray | None:
         """A configuration within the joint limits that puts `poi` at `target`, or None.
 
-        With `axis`, `poi`'s z axis should also point along it (turning about it is free), as
-        far as the motion left after the position allows (a secondary task).
+        With `axis`, `poi`'s z axis should also point along it, within `axis_tolerance` rad
+        (turning about it is free), as far as the motion left after the position allows (a
+        secondary task).
         `weights` (per joint, >= 0) share the motion out: a joint of weight 0 stays where it
         starts. With `floor`, the origins of the joints after the first and before the last two
         stay above that height (a table under the arm; the wrist may go lower). Damped least
@@ -106,7 +108,7 @@ class RobotModel:
                             lift = pinocchio.getJointJacobian(self.model, self.data, joint, WORLD_ALIGNED)[2]
                             error = np.r_[error, floor - height]
                             rows = np.vstack([rows, lift])
-                tilt = np.cross(rotation[:, 2], axis) if axis is not None else np.zeros(3)
+                tilt = _tilt(rotation[:, 2], axis, axis_tolerance) if axis is not None else np.zeros(3)
                 score = np.linalg.norm(error) + TILT_WEIGHT * np.linalg.norm(tilt)
                 if score < best_error:
                     best, best_error = q, score
@@ -128,3 +130,15 @@ class RobotModel:
                 step *= min(1.0, MAX_STEP / (np.abs(step).max() + 1e-12))
                 q = np.clip(q + step, self.lower, self.upper)
         return best if best_effort else None
+
+
+def _tilt(direction: np.ndarray, axis: np.ndarray, tolerance: float) -> np.ndarray:
+    """Rotation (axis times sine) that turns `direction` to within `tolerance` rad of `axis`."""
+    turn = np.cross(direction, axis)
+    sine = np.linalg.norm(turn)
+    allowed = np.sin(tolerance)
+    if np.dot(direction, axis) > 0 and sine <= allowed:
+        return np.zeros(3)
+    if np.dot(direction, axis) <= 0 or sine < 1e-12:
+        return turn
+    return turn * (1.0 - allowed / sine)

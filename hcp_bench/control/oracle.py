@@ -38,6 +38,7 @@ TRANSIT_HEIGHT = 0.06  # m above the table top, at least, for moving across it
 APPROACH_HEIGHT = 0.04  # m above the table top where the insertion starts
 TRANSIT_SPACING = 0.1  # m between waypoints in the open
 INSERTION_SPACING = 0.03  # m between waypoints from the approach down
+PUSH_BELOW_GOAL = 0.01  # m: the last waypoint, so that the peg is pushed onto the goal, not just towards it
 TRANSIT_REACHED = 0.08  # m
 INSERTION_REACHED = 0.005  # m
 ALIGNED = 0.004  # m at the approach point above the hole
@@ -81,10 +82,10 @@ class OracleController:
             table_top = env.hole_centre[2]
             # straight in over the hole at the start's height folds the arm first, which is what
             # a heavy arm can do (lifting a fully extended one is often beyond its torques)
-            above_hole = np.r_[goal[:2], max(start[2], table_top + TRANSIT_HEIGHT)]
+            above_hole = np.r_[goal[:2], table_top + TRANSIT_HEIGHT]
             approach = np.r_[goal[:2], table_top + APPROACH_HEIGHT]
             transit = _path([start, above_hole, approach], TRANSIT_SPACING)[1:]
-            insertion = _path([approach, goal], INSERTION_SPACING)[1:]
+            insertion = _path([approach, goal - [0.0, 0.0, PUSH_BELOW_GOAL]], INSERTION_SPACING)[1:]
             points = transit + insertion
             # precise at the hole's mouth; inside, the walls guide the peg
             tolerances = [TRANSIT_REACHED] * (len(transit) - 1) + [ALIGNED] + [INSIDE_REACHED] * len(insertion)
@@ -107,6 +108,12 @@ class OracleController:
             # reached means at the planned pose (where the point is out of reach, the nearest)
             self.waypoints.append((model.poi_position(solution), solution, tolerance))
             q = solution
+        # a transit waypoint where the arm is too heavy to hold itself up is skipped
+        limits = np.asarray(env.robot.torque_limits)
+        while len(self.waypoints) > 1 and self.waypoints[0][2] == TRANSIT_REACHED:
+            if np.all(np.abs(model.gravity(self.waypoints[0][1])) <= limits):
+                break
+            self.waypoints.pop(0)
 
     def act(self, observation=None) -> np.ndarray:
         env = self.env

@@ -90,7 +90,7 @@ class RobotEnv(gymnasium.Env):
         action = np.asarray(action, dtype=np.float64)
         if action.shape != self.action_space.shape:
             raise ValueError(f"action: expected shape {self.action_space.shape}, got {action.shape}")
-        if not np.all(np.isfinite(action)):
+        if not np.isfinite(action).all():
             raise ValueError(f"action: contains non-finite values {action}")
         return np.clip(action, -1.0, 1.0)
 

@@ -65,13 +65,13 @@ class HopperEnv(RobotEnv):
         return np.array([s[0] for s in states]), np.array([s[1] for s in states])
 
     def _observation(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
-        return np.r_[qpos[1:], np.clip(qvel, -VELOCITY_CLIP, VELOCITY_CLIP)]
+        return np.concatenate((qpos[1:], np.clip(qvel, -VELOCITY_CLIP, VELOCITY_CLIP)))
 
     def _healthy(self, qpos: np.ndarray, qvel: np.ndarray) -> bool:
-        state = np.r_[qpos[2:], qvel]
+        state = np.concatenate((qpos[2:], qvel))
         return bool(
-            np.all(np.isfinite(state))
-            and np.all(np.abs(state) < HEALTHY_STATE)
+            np.isfinite(state).all()
+            and (np.abs(state) < HEALTHY_STATE).all()
             and qpos[1] > HEALTHY_HEIGHT
             and abs(qpos[2]) < HEALTHY_PITCH
         )

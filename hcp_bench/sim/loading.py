@@ -84,8 +84,8 @@ class LoadedRobot:
     """Every link's PyBullet index by name (the base link is -1 and not listed)."""
 
     def __post_init__(self) -> None:
-        self._damping = np.asarray(self.spec.damping, dtype=float)
-        self._friction = np.asarray(self.spec.friction, dtype=float)
+        # plain lists: refresh_joint_motors runs every substep, where numpy's per-call cost shows
+        self._motor_terms = list(zip(map(float, self.spec.friction), map(float, self.spec.damping)))
         self._zeros = [0.0] * len(self.joint_indices)
         self.refresh_joint_motors()
 
@@ -113,14 +113,14 @@ class LoadedRobot:
 
     def refresh_joint_motors(self) -> None:
         """Sets each joint's friction motor to `friction + damping * |v|` for the next step."""
-        _, velocities = self.joint_state()
-        forces = self._friction + self._damping * np.abs(velocities)
+        states = pybullet.getJointStates(self.body_id, self.joint_indices, physicsClientId=self.client_id)
+        forces = [friction + damping * abs(state[1]) for (friction, damping), state in zip(self._motor_terms, states)]
         pybullet.setJointMotorControlArray(
             self.body_id,
             self.joint_indices,
             pybullet.VELOCITY_CONTROL,
             targetVelocities=self._zeros,
-            forces=forces.tolist(),
+            forces=forces,
             physicsClientId=self.client_id,
         )
 

@@ -10,16 +10,21 @@ tracks the plan with computed-torque control and gravity, Coriolis and friction 
 The plan moves mostly the joints that can move: a joint whose dry friction takes most of its
 torque limit gets little of the motion, one whose friction exceeds it none, and a joint that
 damping keeps slow gets less (IK weights (1 - f / tau_max)^2 min(1, v_max / FAST_JOINT) with
-v_max = (tau_max - f) / c).
+v_max = (tau_max - f) / c). Every control step q* is solved again from the joints' actual
+angles, so that joints that lag behind stay behind and the others make up for them. A joint
+that pushes with its whole limit and does not turn while `poi` has stopped short is stuck
+(friction, a load it cannot lift, a contact): it is locked where it is and the plan redone.
 
 - reacher: q* puts `poi` on the goal;
-- peg insertion: a script of waypoints, each with the peg as upright as the motion left after
-  the position allows (a secondary IK task; its turn about the vertical is free), the arm's
-  joints above the table: from the start straight to above the hole (at least TRANSIT_HEIGHT
-  above the table), and down the vertical through the hole to the target, every
-  TRANSIT_SPACING on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. The next
-  waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (ALIGNED at the
-  hole's mouth, INSIDE_REACHED inside the hole, whose walls guide the peg).
+- peg insertion: a script of waypoints, each with the peg within PEG_TILT of upright as far as
+  the motion left after the position allows (a secondary IK task; its turn about the vertical
+  is free), the arm's joints above the table: from the start in and down to TRANSIT_HEIGHT
+  over the hole (which folds the arm: many arms cannot lift themselves fully extended), then
+  down the vertical through the hole to PUSH_BELOW_GOAL under the goal, every TRANSIT_SPACING
+  on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. Waypoints at the start
+  of the way that the arm is too heavy to hold (gravity beyond a joint's limit) are skipped.
+  The next waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (ALIGNED
+  at the hole's mouth, INSIDE_REACHED inside the hole, whose walls guide the peg).
 
 Where no configuration reaches a point (the goal is outside this robot's workspace), the
 closest point IK finds is the target: the oracle does its best and fails honestly.
@@ -80,8 +85,8 @@ class OracleController:
         if self.peg:
             start = model.poi_position(q)
             table_top = env.hole_centre[2]
-            # straight in over the hole at the start's height folds the arm first, which is what
-            # a heavy arm can do (lifting a fully extended one is often beyond its torques)
+            # in and down at once folds the arm, which a heavy arm can do (lifting a fully
+            # extended one is often beyond its torques)
             above_hole = np.r_[goal[:2], table_top + TRANSIT_HEIGHT]
             approach = np.r_[goal[:2], table_top + APPROACH_HEIGHT]
             transit = _path([start, above_hole, approach], TRANSIT_SPACING)[1:]

@@ -1,11 +1,13 @@
 """The oracle proves the tasks solvable: success rates on held-out robots."""
 
 import gymnasium
+import numpy as np
 import pytest
 
 import hcp_bench  # noqa: F401
 from hcp_bench.control import OracleController
 from hcp_bench.control.evaluate import oracle_success
+from hcp_bench.control.oracle import STALL_STEPS
 from tests.conftest import nominal_spec
 
 
@@ -33,3 +35,42 @@ def test_oracle_needs_a_manipulator_env():
 @pytest.mark.parametrize("task,threshold", [("reacher", 0.95), ("peg-fixed", 0.90)])
 def test_oracle_meets_the_issue_thresholds_on_100_type_i_robots(task, threshold):
     assert oracle_success(task, "I", robots=100) >= threshold
+
+
+def _peg_oracle(robot):
+    env = gymnasium.make("hcp_bench/PegInsertion-v0", robot=robot, mode="eval")
+    oracle = OracleController(env)
+    observation, _ = env.reset(seed=0)
+    oracle.act(observation)  # plans the episode
+    return env.unwrapped, oracle
+
+
+def test_a_locked_joint_keeps_its_angle_in_every_planned_configuration():
+    env, oracle = _peg_oracle(nominal_spec("I"))
+    q, _ = env.robot.joint_state()
+    oracle.locked[1] = True
+    oracle._plan()
+    assert len(oracle.waypoints) > 3
+    assert all(configuration[1] == q[1] for _, configuration, _ in oracle.waypoints)
+
+
+def test_a_saturated_joint_that_does_not_turn_while_poi_stalls_gets_locked():
+    env, oracle = _peg_oracle(nominal_spec("I"))
+    q, _ = env.robot.joint_state()
+    position = env.robot_model().poi_position(q)
+    oracle._target_now = q + np.r_[0.0, 0.5, np.zeros(len(q) - 2)]  # joint 1 far from its target
+    torque = np.zeros(len(q))
+    torque[1] = env.robot.torque_limits[1]  # pushing towards it with all it has
+    moving = [oracle._stuck(q, position + [0.01 * k, 0.0, 0.0], torque) for k in range(STALL_STEPS + 2)]
+    assert not any(moving) and not oracle.locked.any()  # poi moves: nothing is stuck
+    still = [oracle._stuck(q, position, torque) for _ in range(STALL_STEPS)]
+    assert still[-1] and oracle.locked.tolist() == [i == 1 for i in range(len(q))]
+
+
+def test_waypoints_the_arm_cannot_hold_up_are_skipped(bank):
+    """I-test-0029 cannot hold its start pose (gravity at its shoulder beyond the limit)."""
+    env, oracle = _peg_oracle(bank.robot("I-test-0029"))
+    model, limits = env.robot_model(), np.asarray(env.robot.torque_limits)
+    assert np.any(np.abs(model.gravity(np.zeros(model.dof))) > limits)
+    first = oracle.waypoints[0][1]
+    assert np.all(np.abs(model.gravity(first)) <= limits)

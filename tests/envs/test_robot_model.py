@@ -1,0 +1,46 @@
+"""RobotModel's inverse kinematics: the axis as a cone, weights that keep joints still."""
+
+import numpy as np
+import pytest
+
+from hcp_bench.envs.robot_model import RobotModel
+from tests.conftest import nominal_spec
+
+UP = np.array([0.0, 0.0, 1.0])
+TARGET = np.array([0.6, 0.1, 0.15])
+
+
+def _lean(model: RobotModel, q: np.ndarray) -> float:
+    """Angle (rad) between poi's z axis and the vertical."""
+    return float(np.arccos(np.clip(model.poi_pose(q)[1][:, 2] @ UP, -1.0, 1.0)))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return RobotModel(nominal_spec("I"), "peg")
+
+
+@pytest.mark.parametrize("tolerance", [0.0, 0.3])
+def test_the_axis_is_met_within_its_tolerance(model, tolerance):
+    q = model.inverse_kinematics(TARGET, np.random.default_rng(0), axis=UP, axis_tolerance=tolerance)
+    assert q is not None
+    assert np.linalg.norm(model.poi_position(q) - TARGET) < 1e-3
+    assert _lean(model, q) <= tolerance + 1e-3
+
+
+@pytest.mark.parametrize("target", [TARGET, np.array([0.5, -0.2, 0.2]), np.array([0.7, 0.0, 0.1])])
+def test_a_cone_asks_less_motion_than_exactly_upright(model, target):
+    """From q = 0 (the peg horizontal) the cone's solution turns the joints less far."""
+    exact = model.inverse_kinematics(target, np.random.default_rng(0), axis=UP, attempts=1)
+    loose = model.inverse_kinematics(target, np.random.default_rng(0), axis=UP, axis_tolerance=0.3, attempts=1)
+    assert _lean(model, exact) < 1e-3 < _lean(model, loose)
+    assert np.linalg.norm(loose) < np.linalg.norm(exact)
+
+
+def test_a_joint_of_weight_zero_stays_where_it_starts(model):
+    weights = np.ones(model.dof)
+    weights[3] = 0.0
+    initial = np.full(model.dof, 0.2)
+    q = model.inverse_kinematics(TARGET, np.random.default_rng(0), initial=initial, weights=weights)
+    assert q is not None
+    assert q[3] == initial[3]

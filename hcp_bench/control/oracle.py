@@ -23,8 +23,9 @@ that pushes with its whole limit and does not turn while `poi` has stopped short
   down the vertical through the hole to PUSH_BELOW_GOAL under the goal, every TRANSIT_SPACING
   on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. Waypoints at the start
   of the way that the arm is too heavy to hold (gravity beyond a joint's limit) are skipped.
-  The next waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (ALIGNED
-  at the hole's mouth, INSIDE_REACHED inside the hole, whose walls guide the peg).
+  The next waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (at the
+  hole's mouth ALIGNED sideways and ALIGNED_HEIGHT up or down, INSIDE_REACHED inside the
+  hole, whose walls guide the peg).
 
 Where no configuration reaches a point (the goal is outside this robot's workspace), the
 closest point IK finds is the target: the oracle does its best and fails honestly.
@@ -46,8 +47,10 @@ INSERTION_SPACING = 0.03  # m between waypoints from the approach down
 PUSH_BELOW_GOAL = 0.01  # m: the last waypoint, so that the peg is pushed onto the goal, not just towards it
 TRANSIT_REACHED = 0.08  # m
 INSERTION_REACHED = 0.005  # m
-ALIGNED = 0.004  # m at the approach point above the hole
+ALIGNED = 0.004  # m sideways from the approach point above the hole
+ALIGNED_HEIGHT = 0.02  # m up or down from it: what matters there is to be over the hole
 INSIDE_REACHED = 0.02  # m for the waypoints down the hole
+INSERTION_LEAD = 0.02  # m below the peg on the hole's axis: where the oracle aims on the way down
 ARM_CLEARANCE = 0.06  # m above the table top for the arm's joints but the last two
 BRANCH_TOLERANCE = 0.002  # m
 FAST_JOINT = 2.0  # rad/s: a joint that damping keeps slower than this gets less of the motion
@@ -130,7 +133,7 @@ class OracleController:
             self._plan()
         q, qd = env.robot.joint_state()
         position = model.poi_position(q)
-        while len(self.waypoints) > 1 and np.linalg.norm(position - self.waypoints[0][0]) < self.waypoints[0][2]:
+        while len(self.waypoints) > 1 and _reached(position, self.waypoints[0]):
             self.waypoints.pop(0)
         torque = self._torque(model, q, qd)
         if self._stuck(q, position, torque):
@@ -146,7 +149,11 @@ class OracleController:
         Joints that lag behind (slow or stuck) stay behind and the others make up for them; the
         planned configuration stands where this local solution would end up further away.
         """
-        point, planned, _ = self.waypoints[0]
+        point, planned, tolerance = self.waypoints[0]
+        if tolerance == INSIDE_REACHED:
+            # down the hole's axis: a point a little below the peg, so that it keeps to the axis
+            bottom = self.waypoints[-1][0]
+            point = np.r_[bottom[:2], max(bottom[2], model.poi_position(q)[2] - INSERTION_LEAD)]
         solution = model.inverse_kinematics(point, self.rng, initial=q, attempts=1, **self._ik_options)
         miss = np.linalg.norm(model.poi_position(solution) - point)
         if miss > np.linalg.norm(model.poi_position(planned) - point) + BRANCH_TOLERANCE:
@@ -171,8 +178,7 @@ class OracleController:
         or a contact holds it).
         """
         self._recent = [*self._recent[-(STALL_STEPS - 1) :], (q, position)]
-        point, _, reached = self.waypoints[0]
-        if len(self._recent) < STALL_STEPS or np.linalg.norm(position - point) < reached:
+        if len(self._recent) < STALL_STEPS or _reached(position, self.waypoints[0]):
             return False
         q_before, position_before = self._recent[0]
         if np.linalg.norm(position - position_before) > STALL_DISTANCE:
@@ -186,6 +192,14 @@ class OracleController:
         self.locked |= stuck
         self._recent = []
         return True
+
+
+def _reached(position: np.ndarray, waypoint: tuple[np.ndarray, np.ndarray, float]) -> bool:
+    point, _, tolerance = waypoint
+    offset = position - point
+    if tolerance == ALIGNED:
+        return bool(np.linalg.norm(offset[:2]) < ALIGNED and abs(offset[2]) < ALIGNED_HEIGHT)
+    return bool(np.linalg.norm(offset) < tolerance)
 
 
 def _path(corners: list[np.ndarray], spacing: float) -> list[np.ndarray]:

@@ -15,6 +15,8 @@ from hcp_bench.sim.model import mass_matrix, pinocchio_model
 WORLD_ALIGNED = pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED
 MAX_STEP = 0.1  # rad per inverse-kinematics iteration
 TILT_WEIGHT = 0.05  # m per unit of sin(tilt) when ranking best-effort configurations
+AXIS_PROGRESS = 1e-3  # least gain in sin(tilt) per iteration that keeps the axis task going
+TILT_DAMPING = 0.02  # damped least squares for the axis task: where the free motion turns it little, it moves little
 
 
 class RobotModel:
@@ -96,6 +98,7 @@ class RobotModel:
         best, best_error = None, np.inf
         for q in starts:
             q = np.clip(q, self.lower, self.upper)
+            last_tilt = np.inf
             for _ in range(iterations):
                 position, rotation = self.poi_pose(q)
                 error = target - position
@@ -114,6 +117,9 @@ class RobotModel:
                     best, best_error = q, score
                 if np.linalg.norm(np.r_[error, tilt]) < tolerance:
                     return q
+                if np.linalg.norm(error) < tolerance and last_tilt - np.linalg.norm(tilt) < AXIS_PROGRESS:
+                    break  # the axis gains no more: going on would only wander along the position's null space
+                last_tilt = np.linalg.norm(tilt)
                 # the position (and the floor) first; the axis with what motion is left
                 weighted = rows * weights
                 gain = weighted.T @ np.linalg.inv(weighted @ rows.T + 1e-4 * np.eye(len(rows)))
@@ -124,7 +130,7 @@ class RobotModel:
                     step += (
                         free
                         @ turning.T
-                        @ np.linalg.solve(turning @ free @ turning.T + 1e-3 * np.eye(3), tilt - turning @ step)
+                        @ np.linalg.solve(turning @ free @ turning.T + TILT_DAMPING * np.eye(3), tilt - turning @ step)
                     )
                 # short steps follow the error down to a solution near the start
                 step *= min(1.0, MAX_STEP / (np.abs(step).max() + 1e-12))

@@ -6,6 +6,8 @@ robot as PyBullet's (same URDF; armature as `model.armature`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio
 
@@ -15,6 +17,8 @@ from hcp_bench.sim.model import mass_matrix, pinocchio_model
 WORLD_ALIGNED = pinocchio.ReferenceFrame.LOCAL_WORLD_ALIGNED
 MAX_STEP = 0.1  # rad per inverse-kinematics iteration
 TILT_WEIGHT = 0.05  # m per unit of sin(tilt) when ranking best-effort configurations
+STALL_ITERATIONS = 30  # iterations without STALL_GAIN (m) of progress that end an attempt
+STALL_GAIN = 1e-6
 AXIS_PROGRESS = 1e-3  # least gain in sin(tilt) per iteration that keeps the axis task going
 TILT_DAMPING = 0.02  # damped least squares for the axis task: where the free motion turns it little, it moves little
 
@@ -98,7 +102,7 @@ class RobotModel:
         best, best_error = None, np.inf
         for q in starts:
             q = np.clip(q, self.lower, self.upper)
-            last_tilt = np.inf
+            last_tilt, start_best, stale = np.inf, np.inf, 0
             for _ in range(iterations):
                 position, rotation = self.poi_pose(q)
                 error = target - position
@@ -112,14 +116,18 @@ class RobotModel:
                             error = np.r_[error, floor - height]
                             rows = np.vstack([rows, lift])
                 tilt = _tilt(rotation[:, 2], axis, axis_tolerance) if axis is not None else np.zeros(3)
-                score = np.linalg.norm(error) + TILT_WEIGHT * np.linalg.norm(tilt)
+                miss, lean = math.sqrt(error @ error), math.sqrt(tilt @ tilt)
+                score = miss + TILT_WEIGHT * lean
                 if score < best_error:
                     best, best_error = q, score
-                if np.linalg.norm(np.r_[error, tilt]) < tolerance:
+                if math.hypot(miss, lean) < tolerance:
                     return q
-                if np.linalg.norm(error) < tolerance and last_tilt - np.linalg.norm(tilt) < AXIS_PROGRESS:
+                if miss < tolerance and last_tilt - lean < AXIS_PROGRESS:
                     break  # the axis gains no more: going on would only wander along the position's null space
-                last_tilt = np.linalg.norm(tilt)
+                stale = 0 if score < start_best - STALL_GAIN else stale + 1
+                if stale > STALL_ITERATIONS:
+                    break  # no progress from this start (a point out of reach)
+                last_tilt, start_best = lean, min(start_best, score)
                 # the position (and the floor) first; the axis with what motion is left
                 weighted = rows * weights
                 gain = weighted.T @ np.linalg.inv(weighted @ rows.T + 1e-4 * np.eye(len(rows)))
@@ -140,11 +148,13 @@ class RobotModel:
 
 def _tilt(direction: np.ndarray, axis: np.ndarray, tolerance: float) -> np.ndarray:
     """Rotation (axis times sine) that turns `direction` to within `tolerance` rad of `axis`."""
-    turn = np.cross(direction, axis)
-    sine = np.linalg.norm(turn)
-    allowed = np.sin(tolerance)
-    if np.dot(direction, axis) > 0 and sine <= allowed:
+    (a, b, c), (x, y, z) = direction, axis
+    turn = np.array([b * z - c * y, c * x - a * z, a * y - b * x])  # np.cross costs 10x more on 3-vectors
+    sine = math.sqrt(turn @ turn)
+    allowed = math.sin(tolerance)
+    cosine = direction @ axis
+    if cosine > 0 and sine <= allowed:
         return np.zeros(3)
-    if np.dot(direction, axis) <= 0 or sine < 1e-12:
+    if cosine <= 0 or sine < 1e-12:
         return turn
     return turn * (1.0 - allowed / sine)

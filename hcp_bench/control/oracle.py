@@ -25,7 +25,8 @@ that pushes with its whole limit and does not turn while `poi` has stopped short
   of the way that the arm is too heavy to hold (gravity beyond a joint's limit) are skipped.
   The next waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (at the
   hole's mouth ALIGNED sideways and ALIGNED_HEIGHT up or down, INSIDE_REACHED inside the
-  hole, whose walls guide the peg).
+  hole, whose walls guide the peg). Inside, the target is a point on the hole's axis
+  INSERTION_LEAD below the peg, so that the peg keeps to the axis between waypoints.
 
 Where no configuration reaches a point (the goal is outside this robot's workspace), the
 closest point IK finds is the target: the oracle does its best and fails honestly.
@@ -77,6 +78,8 @@ class OracleController:
         """Joints found stuck this episode (saturated and not moving): the plan leaves them where they are."""
         self._recent: list[tuple[np.ndarray, np.ndarray]] = []
         """(q, poi position) of the last STALL_STEPS control steps."""
+        self._target_now = np.zeros(0)
+        """This control step's joint target (re-solved every step)."""
         self.waypoints: list[tuple[np.ndarray, np.ndarray, float]] = []
         """(poi position, joint configuration, how close counts as reached) still ahead."""
 

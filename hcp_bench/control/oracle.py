@@ -78,8 +78,6 @@ class OracleController:
         """Joints found stuck this episode (saturated and not moving): the plan leaves them where they are."""
         self._recent: list[tuple[np.ndarray, np.ndarray]] = []
         """(q, poi position) of the last STALL_STEPS control steps."""
-        self._target_now = np.zeros(0)
-        """This control step's joint target (re-solved every step)."""
         self.waypoints: list[tuple[np.ndarray, np.ndarray, float]] = []
         """(poi position, joint configuration, how close counts as reached) still ahead."""
 
@@ -120,7 +118,7 @@ class OracleController:
             self.waypoints.append((model.poi_position(solution), solution, tolerance))
             q = solution
         # a transit waypoint where the arm is too heavy to hold itself up is skipped
-        limits = np.asarray(env.robot.torque_limits)
+        limits = env.robot.torque_limits
         while len(self.waypoints) > 1 and self.waypoints[0][2] == TRANSIT_REACHED:
             if np.all(np.abs(model.gravity(self.waypoints[0][1])) <= limits):
                 break
@@ -138,41 +136,43 @@ class OracleController:
         position = model.poi_position(q)
         while len(self.waypoints) > 1 and _reached(position, self.waypoints[0]):
             self.waypoints.pop(0)
-        torque = self._torque(model, q, qd)
-        if self._stuck(q, position, torque):
+        target = self._target(model, q, position)
+        torque = self._torque(model, q, qd, target)
+        if self._stuck(q, position, target, torque):
             self._plan()
-            torque = self._torque(model, q, qd)
+            target = self._target(model, q, position)
+            torque = self._torque(model, q, qd, target)
         action = np.zeros(env.action_space.shape)
         action[: model.dof] = np.clip(torque / env.robot.torque_limits, -1.0, 1.0)
         return action.astype(env.action_space.dtype)
 
-    def _target(self, model, q: np.ndarray) -> np.ndarray:
+    def _target(self, model, q: np.ndarray, position: np.ndarray) -> np.ndarray:
         """The current waypoint's configuration, solved again from where the joints are now.
 
         Joints that lag behind (slow or stuck) stay behind and the others make up for them; the
         planned configuration stands where this local solution would end up further away.
         """
-        point, planned, tolerance = self.waypoints[0]
+        planned_position, planned, tolerance = self.waypoints[0]
+        point = planned_position
         if tolerance == INSIDE_REACHED:
             # down the hole's axis: a point a little below the peg, so that it keeps to the axis
             bottom = self.waypoints[-1][0]
-            point = np.r_[bottom[:2], max(bottom[2], model.poi_position(q)[2] - INSERTION_LEAD)]
+            point = np.r_[bottom[:2], max(bottom[2], position[2] - INSERTION_LEAD)]
         solution = model.inverse_kinematics(point, self.rng, initial=q, attempts=1, **self._ik_options)
         miss = np.linalg.norm(model.poi_position(solution) - point)
-        if miss > np.linalg.norm(model.poi_position(planned) - point) + BRANCH_TOLERANCE:
+        if miss > np.linalg.norm(planned_position - point) + BRANCH_TOLERANCE:
             return planned
         return solution
 
-    def _torque(self, model, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        self._target_now = self._target(model, q)
-        error = self._target_now - q
+    def _torque(self, model, q: np.ndarray, qd: np.ndarray, target: np.ndarray) -> np.ndarray:
+        error = target - q
         return (
             model.mass_matrix(q) @ (POSITION_GAIN * error - VELOCITY_GAIN * qd)
             + model.nonlinear_effects(q, qd)
             + model.friction * np.tanh(error / FRICTION_WIDTH)
         )
 
-    def _stuck(self, q: np.ndarray, position: np.ndarray, torque: np.ndarray) -> bool:
+    def _stuck(self, q: np.ndarray, position: np.ndarray, target: np.ndarray, torque: np.ndarray) -> bool:
         """Whether joints have got stuck short of their targets (it locks them).
 
         Stuck: in the last STALL_STEPS `poi` has moved less than STALL_DISTANCE, short of its
@@ -186,8 +186,8 @@ class OracleController:
         q_before, position_before = self._recent[0]
         if np.linalg.norm(position - position_before) > STALL_DISTANCE:
             return False
-        error = self._target_now - q
-        saturated = np.abs(torque) >= SATURATED * np.asarray(self.env.robot.torque_limits)
+        error = target - q
+        saturated = np.abs(torque) >= SATURATED * self.env.robot.torque_limits
         still = np.abs(q - q_before) < STALL_MOTION
         stuck = saturated & (np.sign(torque) == np.sign(error)) & still & (np.abs(error) > STALL_ERROR) & ~self.locked
         if not stuck.any():

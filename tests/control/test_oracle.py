@@ -58,12 +58,12 @@ def test_a_saturated_joint_that_does_not_turn_while_poi_stalls_gets_locked():
     env, oracle = _peg_oracle(nominal_spec("I"))
     q, _ = env.robot.joint_state()
     position = env.robot_model().poi_position(q)
-    oracle._target_now = q + np.r_[0.0, 0.5, np.zeros(len(q) - 2)]  # joint 1 far from its target
+    target = q + np.r_[0.0, 0.5, np.zeros(len(q) - 2)]  # joint 1 far from its target
     torque = np.zeros(len(q))
     torque[1] = env.robot.torque_limits[1]  # pushing towards it with all it has
-    moving = [oracle._stuck(q, position + [0.01 * k, 0.0, 0.0], torque) for k in range(STALL_STEPS + 2)]
+    moving = [oracle._stuck(q, position + [0.01 * k, 0.0, 0.0], target, torque) for k in range(STALL_STEPS + 2)]
     assert not any(moving) and not oracle.locked.any()  # poi moves: nothing is stuck
-    still = [oracle._stuck(q, position, torque) for _ in range(STALL_STEPS)]
+    still = [oracle._stuck(q, position, target, torque) for _ in range(STALL_STEPS)]
     assert still[-1] and oracle.locked.tolist() == [i == 1 for i in range(len(q))]
 
 

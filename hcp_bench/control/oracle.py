@@ -25,8 +25,9 @@ that pushes with its whole limit and does not turn while `poi` has stopped short
   of the way that the arm is too heavy to hold (gravity beyond a joint's limit) are skipped.
   The next waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (at the
   hole's mouth ALIGNED sideways and ALIGNED_HEIGHT up or down, INSIDE_REACHED inside the
-  hole, whose walls guide the peg). Inside, the target is a point on the hole's axis
-  INSERTION_LEAD below the peg, so that the peg keeps to the axis between waypoints.
+  hole, whose walls guide the peg), or on the way across when it is nearer the next one.
+  Inside, the target is a point on the hole's axis INSERTION_LEAD below the peg, so that the
+  peg keeps to the axis between waypoints.
 
 Where no configuration reaches a point (the goal is outside this robot's workspace), the
 closest point IK finds is the target: the oracle does its best and fails honestly.
@@ -48,7 +49,7 @@ INSERTION_SPACING = 0.03  # m between waypoints from the approach down
 PUSH_BELOW_GOAL = 0.01  # m: the last waypoint, so that the peg is pushed onto the goal, not just towards it
 TRANSIT_REACHED = 0.08  # m
 INSERTION_REACHED = 0.005  # m
-ALIGNED = 0.004  # m sideways from the approach point above the hole
+ALIGNED = 0.006  # m sideways from the approach point above the hole (the peg has 0.008 m of clearance)
 ALIGNED_HEIGHT = 0.02  # m up or down from it: what matters there is to be over the hole
 INSIDE_REACHED = 0.02  # m for the waypoints down the hole
 INSERTION_LEAD = 0.02  # m below the peg on the hole's axis: where the oracle aims on the way down
@@ -134,7 +135,7 @@ class OracleController:
             self._plan()
         q, qd = env.robot.joint_state()
         position = model.poi_position(q)
-        while len(self.waypoints) > 1 and _reached(position, self.waypoints[0]):
+        while len(self.waypoints) > 1 and self._passed(position):
             self.waypoints.pop(0)
         target = self._target(model, q, position)
         torque = self._torque(model, q, qd, target)
@@ -145,6 +146,16 @@ class OracleController:
         action = np.zeros(env.action_space.shape)
         action[: model.dof] = np.clip(torque / env.robot.torque_limits, -1.0, 1.0)
         return action.astype(env.action_space.dtype)
+
+    def _passed(self, position: np.ndarray) -> bool:
+        """Whether `poi` is done with the current waypoint: it has reached it, or, on the way
+        across the table, it is nearer the next one (an arm that sags below the path or cuts a
+        corner goes on from where it is instead of climbing back to the point it missed)."""
+        current, following = self.waypoints[0], self.waypoints[1]
+        if _reached(position, current):
+            return True
+        nearer_next = np.linalg.norm(position - following[0]) < np.linalg.norm(position - current[0])
+        return current[2] == TRANSIT_REACHED and bool(nearer_next)
 
     def _target(self, model, q: np.ndarray, position: np.ndarray) -> np.ndarray:
         """The current waypoint's configuration, solved again from where the joints are now.

@@ -7,7 +7,7 @@ import pytest
 import hcp_bench  # noqa: F401
 from hcp_bench.control import OracleController
 from hcp_bench.control.evaluate import oracle_success
-from hcp_bench.control.oracle import STALL_STEPS
+from hcp_bench.control.oracle import ALIGNED, STALL_STEPS, TRANSIT_REACHED
 from tests.conftest import nominal_spec
 
 
@@ -33,8 +33,9 @@ def test_oracle_needs_a_manipulator_env():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task,threshold", [("reacher", 0.95), ("peg-fixed", 0.90)])
-def test_oracle_meets_the_issue_thresholds_on_100_type_i_robots(task, threshold):
-    assert oracle_success(task, "I", robots=100) >= threshold
+def test_oracle_meets_the_issue_thresholds_on_400_type_i_robots(task, threshold):
+    """400 robots: hundreds of robots differ by up to 10 points, and the oracle was tuned on the first 200."""
+    assert oracle_success(task, "I", robots=400) >= threshold
 
 
 def _peg_oracle(robot):
@@ -74,3 +75,22 @@ def test_waypoints_the_arm_cannot_hold_up_are_skipped(bank):
     assert np.any(np.abs(model.gravity(np.zeros(model.dof))) > limits)
     first = oracle.waypoints[0][1]
     assert np.all(np.abs(model.gravity(first)) <= limits)
+
+
+def test_an_arm_below_the_transit_path_goes_on_from_where_it_is():
+    env, oracle = _peg_oracle(nominal_spec("I"))
+    current, following = oracle.waypoints[:2]
+    assert current[2] == following[2] == TRANSIT_REACHED
+    beyond = following[0] + (following[0] - current[0])  # past the next waypoint, far from this one
+    assert np.linalg.norm(beyond - current[0]) > TRANSIT_REACHED
+    assert oracle._passed(beyond)
+    assert not oracle._passed(current[0] - (following[0] - current[0]))  # short of it: not passed
+
+
+def test_the_hole_mouth_is_passed_only_when_aligned_over_it():
+    env, oracle = _peg_oracle(nominal_spec("I"))
+    while oracle.waypoints[0][2] != ALIGNED:
+        oracle.waypoints.pop(0)
+    mouth, inside = oracle.waypoints[:2]
+    assert not oracle._passed(inside[0] + [2 * ALIGNED, 0.0, 0.0])  # nearer the next, but beside the hole
+    assert oracle._passed(mouth[0] + [0.5 * ALIGNED, 0.0, 0.0])

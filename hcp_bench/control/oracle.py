@@ -1,11 +1,12 @@
 """The oracle: a model-based controller that knows the robot exactly (the ceiling row).
 
 It reads the true joint state from the simulator (not the noisy observation) and uses the
-robot's true Pinocchio model (lengths, masses, armature, friction), acting through the env's
-own torque actions and limits. It plans with inverse kinematics inside the joint limits, then
-tracks the plan with computed-torque control and gravity, Coriolis and friction compensation:
+robot's true Pinocchio model (lengths, masses, armature, damping, friction), acting through
+the env's own torque actions and limits. It plans with inverse kinematics inside the joint
+limits, then tracks the plan with computed-torque control and gravity, Coriolis, damping and
+friction compensation:
 
-    tau = M (Kp (q* - q) - Kd qd) + h(q, qd) + f tanh((q* - q) / w)
+    tau = M (Kp (q* - q) - Kd qd) + h(q, qd) + c qd + f tanh((q* - q) / w)
 
 The plan moves mostly the joints that can move: a joint whose dry friction takes most of its
 torque limit gets little of the motion, one whose friction exceeds it none, and a joint that
@@ -180,6 +181,7 @@ class OracleController:
         return (
             model.mass_matrix(q) @ (POSITION_GAIN * error - VELOCITY_GAIN * qd)
             + model.nonlinear_effects(q, qd)
+            + model.damping * qd
             + model.friction * np.tanh(error / FRICTION_WIDTH)
         )
 

@@ -94,3 +94,17 @@ def test_the_hole_mouth_is_passed_only_when_aligned_over_it():
     mouth, inside = oracle.waypoints[:2]
     assert not oracle._passed(inside[0] + [2 * ALIGNED, 0.0, 0.0])  # nearer the next, but beside the hole
     assert oracle._passed(mouth[0] + [0.5 * ALIGNED, 0.0, 0.0])
+
+
+def test_the_control_law_cancels_each_joints_damping():
+    from dataclasses import replace
+
+    base = nominal_spec("I")
+    torques = {}
+    for damping in (0.5, 20.0):
+        spec = replace(base, robot_id=f"damping-{damping}", damping=(damping,) * 7)
+        env, oracle = _peg_oracle(spec)
+        q = np.full(7, 0.1)
+        qd = np.linspace(-1.0, 1.0, 7)
+        torques[damping] = oracle._torque(env.robot_model(), q, qd, q)
+    np.testing.assert_allclose(torques[20.0] - torques[0.5], 19.5 * np.linspace(-1.0, 1.0, 7), atol=1e-9)

@@ -40,7 +40,7 @@ import numpy as np
 
 from hcp_bench.envs.goal_env import GoalEnv
 
-POSITION_GAIN = 200.0  # 1/s^2 per joint: 14 rad/s of bandwidth, inside 50 Hz control
+POSITION_GAIN = 300.0  # 1/s^2 per joint: 17 rad/s of bandwidth, inside 50 Hz control
 VELOCITY_GAIN = 2.0 * np.sqrt(POSITION_GAIN)
 FRICTION_WIDTH = 0.002  # rad of joint error over which the friction feed-forward turns on
 TRANSIT_HEIGHT = 0.06  # m above the table top, at least, for moving across it

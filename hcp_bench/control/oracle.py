@@ -36,6 +36,8 @@ closest point IK finds is the target: the oracle does its best and fails honestl
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from hcp_bench.envs.goal_env import GoalEnv
@@ -66,6 +68,18 @@ UP = np.array([0.0, 0.0, 1.0])
 PEG_TILT = 0.15  # rad the peg may lean from upright: the hole's walls guide it in
 
 
+class Waypoint(NamedTuple):
+    """A point of the plan: where `poi` should be, the configuration that puts it there, and
+    its kind, which says when it counts as reached (see `_reached`)."""
+
+    position: np.ndarray
+    configuration: np.ndarray
+    kind: str  # "transit" (across the table), "mouth" (over the hole), "inside" (down the hole) or "goal"
+
+
+REACHED = {"transit": TRANSIT_REACHED, "inside": INSIDE_REACHED, "goal": INSERTION_REACHED}  # m; "mouth": ALIGNED
+
+
 class OracleController:
     """`act(observation)` for a reacher or peg-insertion env (the observation is not used)."""
 
@@ -80,8 +94,8 @@ class OracleController:
         """Joints found stuck this episode (saturated and not moving): the plan leaves them where they are."""
         self._recent: list[tuple[np.ndarray, np.ndarray]] = []
         """(q, poi position) of the last STALL_STEPS control steps."""
-        self.waypoints: list[tuple[np.ndarray, np.ndarray, float]] = []
-        """(poi position, joint configuration, how close counts as reached) still ahead."""
+        self.waypoints: list[Waypoint] = []
+        """The plan's waypoints still ahead."""
 
     def _plan(self) -> None:
         env = self.env
@@ -99,30 +113,30 @@ class OracleController:
             insertion = _path([approach, goal - [0.0, 0.0, PUSH_BELOW_GOAL]], INSERTION_SPACING)[1:]
             points = transit + insertion
             # precise at the hole's mouth; inside, the walls guide the peg
-            tolerances = [TRANSIT_REACHED] * (len(transit) - 1) + [ALIGNED] + [INSIDE_REACHED] * len(insertion)
+            kinds = ["transit"] * (len(transit) - 1) + ["mouth"] + ["inside"] * len(insertion)
             axis, floor = UP, table_top + ARM_CLEARANCE
         else:
-            points, tolerances, axis, floor = [goal], [INSERTION_REACHED], None, None
+            points, kinds, axis, floor = [goal], ["goal"], None, None
         spare = np.clip(1.0 - model.friction / env.robot.torque_limits, 0.0, 1.0)
         top_speed = spare * env.robot.torque_limits / model.damping  # rad/s where damping eats the rest
         mobility = np.where(self.locked, 0.0, spare**2 * np.minimum(1.0, top_speed / FAST_JOINT))
         self._ik_options = dict(axis=axis, axis_tolerance=PEG_TILT, weights=mobility, floor=floor, best_effort=True)
         self.waypoints = []
-        for point, tolerance in zip(points, tolerances):
+        for point, kind in zip(points, kinds):
             # where the point is out of reach, the nearest configuration found
             # stay on the current branch where it gets close, else search from random starts
             options = dict(initial=q, **self._ik_options)
             solution = model.inverse_kinematics(point, self.rng, attempts=1, **options)
-            near_hole = self.peg and tolerance in (ALIGNED, INSIDE_REACHED)  # never swing the arm round there
+            near_hole = kind in ("mouth", "inside")  # never swing the arm round there
             if not near_hole and np.linalg.norm(model.poi_position(solution) - point) > BRANCH_TOLERANCE:
                 solution = model.inverse_kinematics(point, self.rng, **options)
             # reached means at the planned pose (where the point is out of reach, the nearest)
-            self.waypoints.append((model.poi_position(solution), solution, tolerance))
+            self.waypoints.append(Waypoint(model.poi_position(solution), solution, kind))
             q = solution
         # a transit waypoint where the arm is too heavy to hold itself up is skipped
         limits = env.robot.torque_limits
-        while len(self.waypoints) > 1 and self.waypoints[0][2] == TRANSIT_REACHED:
-            if np.all(np.abs(model.gravity(self.waypoints[0][1])) <= limits):
+        while len(self.waypoints) > 1 and self.waypoints[0].kind == "transit":
+            if np.all(np.abs(model.gravity(self.waypoints[0].configuration)) <= limits):
                 break
             self.waypoints.pop(0)
 
@@ -155,8 +169,8 @@ class OracleController:
         current, following = self.waypoints[0], self.waypoints[1]
         if _reached(position, current):
             return True
-        nearer_next = np.linalg.norm(position - following[0]) < np.linalg.norm(position - current[0])
-        return current[2] == TRANSIT_REACHED and bool(nearer_next)
+        nearer_next = np.linalg.norm(position - following.position) < np.linalg.norm(position - current.position)
+        return current.kind == "transit" and bool(nearer_next)
 
     def _target(self, model, q: np.ndarray, position: np.ndarray) -> np.ndarray:
         """The current waypoint's configuration, solved again from where the joints are now.
@@ -164,11 +178,11 @@ class OracleController:
         Joints that lag behind (slow or stuck) stay behind and the others make up for them; the
         planned configuration stands where this local solution would end up further away.
         """
-        planned_position, planned, tolerance = self.waypoints[0]
+        planned_position, planned, kind = self.waypoints[0]
         point = planned_position
-        if tolerance == INSIDE_REACHED:
+        if kind == "inside":
             # down the hole's axis: a point a little below the peg, so that it keeps to the axis
-            bottom = self.waypoints[-1][0]
+            bottom = self.waypoints[-1].position
             point = np.r_[bottom[:2], max(bottom[2], position[2] - INSERTION_LEAD)]
         solution = model.inverse_kinematics(point, self.rng, initial=q, attempts=1, **self._ik_options)
         miss = np.linalg.norm(model.poi_position(solution) - point)
@@ -210,12 +224,11 @@ class OracleController:
         return True
 
 
-def _reached(position: np.ndarray, waypoint: tuple[np.ndarray, np.ndarray, float]) -> bool:
-    point, _, tolerance = waypoint
-    offset = position - point
-    if tolerance == ALIGNED:
+def _reached(position: np.ndarray, waypoint: Waypoint) -> bool:
+    offset = position - waypoint.position
+    if waypoint.kind == "mouth":
         return bool(np.linalg.norm(offset[:2]) < ALIGNED and abs(offset[2]) < ALIGNED_HEIGHT)
-    return bool(np.linalg.norm(offset) < tolerance)
+    return bool(np.linalg.norm(offset) < REACHED[waypoint.kind])
 
 
 def _path(corners: list[np.ndarray], spacing: float) -> list[np.ndarray]:

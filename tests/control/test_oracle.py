@@ -73,27 +73,28 @@ def test_waypoints_the_arm_cannot_hold_up_are_skipped(bank):
     env, oracle = _peg_oracle(bank.robot("I-test-0029"))
     model, limits = env.robot_model(), np.asarray(env.robot.torque_limits)
     assert np.any(np.abs(model.gravity(np.zeros(model.dof))) > limits)
-    first = oracle.waypoints[0][1]
+    first = oracle.waypoints[0].configuration
     assert np.all(np.abs(model.gravity(first)) <= limits)
 
 
 def test_an_arm_below_the_transit_path_goes_on_from_where_it_is():
     env, oracle = _peg_oracle(nominal_spec("I"))
     current, following = oracle.waypoints[:2]
-    assert current[2] == following[2] == TRANSIT_REACHED
-    beyond = following[0] + (following[0] - current[0])  # past the next waypoint, far from this one
-    assert np.linalg.norm(beyond - current[0]) > TRANSIT_REACHED
+    assert current.kind == following.kind == "transit"
+    step = following.position - current.position
+    beyond = following.position + step  # past the next waypoint, far from this one
+    assert np.linalg.norm(beyond - current.position) > TRANSIT_REACHED
     assert oracle._passed(beyond)
-    assert not oracle._passed(current[0] - (following[0] - current[0]))  # short of it: not passed
+    assert not oracle._passed(current.position - step)  # short of it: not passed
 
 
 def test_the_hole_mouth_is_passed_only_when_aligned_over_it():
     env, oracle = _peg_oracle(nominal_spec("I"))
-    while oracle.waypoints[0][2] != ALIGNED:
+    while oracle.waypoints[0].kind != "mouth":
         oracle.waypoints.pop(0)
     mouth, inside = oracle.waypoints[:2]
-    assert not oracle._passed(inside[0] + [2 * ALIGNED, 0.0, 0.0])  # nearer the next, but beside the hole
-    assert oracle._passed(mouth[0] + [0.5 * ALIGNED, 0.0, 0.0])
+    assert not oracle._passed(inside.position + [2 * ALIGNED, 0.0, 0.0])  # nearer the next, but beside the hole
+    assert oracle._passed(mouth.position + [0.5 * ALIGNED, 0.0, 0.0])
 
 
 def test_the_control_law_cancels_each_joints_damping():

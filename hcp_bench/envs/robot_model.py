@@ -53,8 +53,14 @@ class RobotModel:
         return self.poi_pose(q)[0]
 
     def poi_jacobian(self, q: np.ndarray) -> np.ndarray:
-        """6 x n Jacobian of `poi` (linear rows first) in world-aligned axes."""
-        return pinocchio.computeFrameJacobian(self.model, self.data, q, self.poi, WORLD_ALIGNED)
+        """6 x n Jacobian of `poi` (linear rows first) in world-aligned axes.
+
+        It computes every joint's Jacobian too, which `pinocchio.getJointJacobian` reads after
+        it (`computeFrameJacobian` alone leaves them unset, and those read as zero).
+        """
+        pinocchio.computeJointJacobians(self.model, self.data, q)
+        pinocchio.updateFramePlacements(self.model, self.data)
+        return pinocchio.getFrameJacobian(self.model, self.data, self.poi, WORLD_ALIGNED)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         return pinocchio.computeGeneralizedGravity(self.model, self.data, q)

@@ -44,3 +44,20 @@ def test_a_joint_of_weight_zero_stays_where_it_starts(model):
     q = model.inverse_kinematics(TARGET, np.random.default_rng(0), initial=initial, weights=weights)
     assert q is not None
     assert q[3] == initial[3]
+
+
+def _arm_joint_heights(model: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Heights of the joints that the floor holds up: after the first, before the last two."""
+    model.poi_pose(q)
+    return np.array([model.data.oMi[joint].translation[2] for joint in model.joints[1:-2]])
+
+
+def test_the_floor_holds_the_arm_joints_up(model):
+    target, floor = np.array([1.1, 0.0, 0.0]), 0.3  # far and low: the arm stretches down
+    options = dict(axis=UP, axis_tolerance=0.15, attempts=1)  # one solve from q = 0: no lucky restart
+    free = model.inverse_kinematics(target, np.random.default_rng(0), **options)
+    assert _arm_joint_heights(model, free).min() < floor - 0.01  # without the floor a joint goes below it
+    q = model.inverse_kinematics(target, np.random.default_rng(0), floor=floor, **options)
+    assert q is not None
+    assert np.linalg.norm(model.poi_position(q) - target) < 1e-3
+    assert _arm_joint_heights(model, q).min() > floor - 1e-3

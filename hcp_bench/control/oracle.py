@@ -36,6 +36,7 @@ closest point IK finds is the target: the oracle does its best and fails honestl
 
 from __future__ import annotations
 
+import zlib
 from typing import NamedTuple
 
 import numpy as np
@@ -88,7 +89,10 @@ class OracleController:
         if not isinstance(self.env, GoalEnv):
             raise ValueError("the oracle controls the manipulator tasks (Reacher, PegInsertion)")
         self.peg = self.env.task.startswith("peg")
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
+        """Random restarts of the planner's IK; drawn afresh for each episode from the seed, the
+        robot and the goal, so that an episode's plan does not depend on the episodes before it."""
         self._episode = None
         self.locked = np.zeros(0, dtype=bool)
         """Joints found stuck this episode (saturated and not moving): the plan leaves them where they are."""
@@ -145,6 +149,7 @@ class OracleController:
         model = env.robot_model()
         if env.episode != self._episode:
             self._episode = env.episode
+            self.rng = self._episode_rng()
             self.locked = np.zeros(model.dof, dtype=bool)
             self._recent = []
             self._plan()
@@ -161,6 +166,11 @@ class OracleController:
         action = np.zeros(env.action_space.shape)
         action[: model.dof] = np.clip(torque / env.robot.torque_limits, -1.0, 1.0)
         return action.astype(env.action_space.dtype)
+
+    def _episode_rng(self) -> np.random.Generator:
+        """A generator drawn from the seed, the robot and the goal alone."""
+        goal_micrometres = np.round(self.env.goal * 1e6).astype(np.int64) % 2**32
+        return np.random.default_rng([self.seed, zlib.crc32(self.env.robot_spec.robot_id.encode()), *goal_micrometres])
 
     def _passed(self, position: np.ndarray) -> bool:
         """Whether `poi` is done with the current waypoint: it has reached it, or, on the way

@@ -46,6 +46,17 @@ def _peg_oracle(robot):
     return env.unwrapped, oracle
 
 
+def test_an_episode_draws_the_same_random_restarts_whatever_came_before_it():
+    env, oracle = _peg_oracle(nominal_spec("I"))
+    start = oracle.rng.bit_generator.state
+    oracle.rng.random(10)  # re-plans during the episode draw restarts
+    observation, _ = env.reset(seed=1, options={"robot": nominal_spec("E")})
+    oracle.act(observation)
+    observation, _ = env.reset(seed=0, options={"robot": nominal_spec("I")})
+    oracle.act(observation)
+    assert oracle.rng.bit_generator.state == start
+
+
 def test_a_locked_joint_keeps_its_angle_in_every_planned_configuration():
     env, oracle = _peg_oracle(nominal_spec("I"))
     q, _ = env.robot.joint_state()

@@ -47,7 +47,7 @@ POSITION_GAIN = 300.0  # 1/s^2 per joint: 17 rad/s of bandwidth, inside 50 Hz co
 VELOCITY_GAIN = 2.0 * np.sqrt(POSITION_GAIN)
 FRICTION_WIDTH = 0.002  # rad of joint error over which the friction feed-forward turns on
 TRANSIT_HEIGHT = 0.06  # m above the table top, at least, for moving across it
-APPROACH_HEIGHT = 0.04  # m above the table top where the insertion starts
+APPROACH_HEIGHT = 0.015  # m above the table top where the insertion starts
 TRANSIT_SPACING = 0.1  # m between waypoints in the open
 INSERTION_SPACING = 0.03  # m between waypoints from the approach down
 PUSH_BELOW_GOAL = 0.01  # m: the last waypoint, so that the peg is pushed onto the goal, not just towards it
@@ -57,7 +57,9 @@ ALIGNED = 0.006  # m sideways from the approach point above the hole (the peg ha
 ALIGNED_HEIGHT = 0.02  # m up or down from it: what matters there is to be over the hole
 INSIDE_REACHED = 0.02  # m for the waypoints down the hole
 INSERTION_LEAD = 0.02  # m below the peg on the hole's axis: where the oracle aims on the way down
-ARM_CLEARANCE = 0.06  # m above the table top for the arm's joints but the last two
+# m above the table top for the arm's joints but the last two: the links are up to 0.068 m thick,
+# and the L-shaped ones reach below their joints
+ARM_CLEARANCE = 0.10
 BRANCH_TOLERANCE = 0.002  # m
 FAST_JOINT = 2.0  # rad/s: a joint that damping keeps slower than this gets less of the motion
 STALL_STEPS = 10  # control steps (0.2 s) over which `poi` must move STALL_DISTANCE

@@ -19,11 +19,12 @@ that pushes with its whole limit and does not turn while `poi` has stopped short
 - reacher: q* puts `poi` on the goal;
 - peg insertion: a script of waypoints, each with the peg within PEG_TILT of upright as far as
   the motion left after the position allows (a secondary IK task; its turn about the vertical
-  is free), the arm's joints above the table: from the start in and down to TRANSIT_HEIGHT
-  over the hole (which folds the arm: many arms cannot lift themselves fully extended), then
-  down the vertical through the hole to PUSH_BELOW_GOAL under the goal, every TRANSIT_SPACING
-  on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. Waypoints at the start
-  of the way that the arm is too heavy to hold (gravity beyond a joint's limit) are skipped.
+  is free), the arm's joints ARM_CLEARANCE above the table: from the start in and down to
+  TRANSIT_HEIGHT over the hole (which folds the arm: many arms cannot lift themselves fully
+  extended), then down the vertical through the hole to PUSH_BELOW_GOAL under the goal, every
+  TRANSIT_SPACING on the way and every INSERTION_SPACING from APPROACH_HEIGHT down. Waypoints
+  at the start of the way that the arm is too heavy to hold (gravity beyond a joint's limit)
+  are skipped.
   The next waypoint is taken when `poi` is within TRANSIT_REACHED of the current one (at the
   hole's mouth ALIGNED sideways and ALIGNED_HEIGHT up or down, INSIDE_REACHED inside the
   hole, whose walls guide the peg), or on the way across when it is nearer the next one.

@@ -33,9 +33,9 @@ def test_oracle_needs_a_manipulator_env():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task,threshold", [("reacher", 0.95), ("peg-fixed", 0.90)])
-def test_oracle_meets_the_issue_thresholds_on_400_type_i_robots(task, threshold):
-    """400 robots: hundreds of robots differ by up to 10 points, and the oracle was tuned on the first 200."""
-    assert oracle_success(task, "I", robots=400) >= threshold
+def test_oracle_meets_the_issue_thresholds_on_type_i_test_robots(task, threshold):
+    """All 1000: hundreds of robots differ by up to 10 points, and the oracle was tuned on the first 400."""
+    assert oracle_success(task, "I", robots=1000) >= threshold
 
 
 def _peg_oracle(robot):

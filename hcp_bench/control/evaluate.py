@@ -43,7 +43,9 @@ def main() -> None:
     args = parser.parse_args()
     for robot_type in args.types.split(","):
         rate = oracle_success(args.task, robot_type, args.robots)
-        print(f"{args.task} {robot_type}: {100 * rate:.0f} % of {args.robots} test robots", flush=True)
+        count = len(load_bank().group(f"{robot_type}/test")[: args.robots])
+        solved = round(rate * count)
+        print(f"{args.task} {robot_type}: {100 * rate:.1f} % ({solved} of {count} test robots)", flush=True)
 
 
 if __name__ == "__main__":

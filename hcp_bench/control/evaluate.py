@@ -18,10 +18,15 @@ TASK_ENVS = {
 
 def oracle_success(task: str, robot_type: str, robots: int = 100, group: str = "test") -> float:
     """Fraction of the first `robots` robots of `TYPE/group` that the oracle solves (one episode each)."""
+    specs = load_bank().group(f"{robot_type}/{group}")[:robots]
+    return oracle_solved(task, specs) / len(specs)
+
+
+def oracle_solved(task: str, specs: list) -> int:
+    """How many of `specs` the oracle solves, one episode each (episode k seeded with k)."""
     import hcp_bench  # noqa: F401  (registers the ids)
 
     env_id, kwargs = TASK_ENVS[task]
-    specs = load_bank().group(f"{robot_type}/{group}")[:robots]
     env = gymnasium.make(env_id, robot=specs[0], mode="eval", **kwargs)
     oracle = OracleController(env)
     successes = 0
@@ -32,7 +37,7 @@ def oracle_success(task: str, robot_type: str, robots: int = 100, group: str = "
             observation, _, terminated, truncated, info = env.step(oracle.act(observation))
         successes += bool(info["is_success"])
     env.close()
-    return successes / len(specs)
+    return successes
 
 
 def main() -> None:
@@ -42,10 +47,9 @@ def main() -> None:
     parser.add_argument("--robots", type=int, default=100)
     args = parser.parse_args()
     for robot_type in args.types.split(","):
-        rate = oracle_success(args.task, robot_type, args.robots)
-        count = len(load_bank().group(f"{robot_type}/test")[: args.robots])
-        solved = round(rate * count)
-        print(f"{args.task} {robot_type}: {100 * rate:.1f} % ({solved} of {count} test robots)", flush=True)
+        specs = load_bank().group(f"{robot_type}/test")[: args.robots]
+        solved, count = oracle_solved(args.task, specs), len(specs)
+        print(f"{args.task} {robot_type}: {100 * solved / count:.1f} % ({solved} of {count} test robots)", flush=True)
 
 
 if __name__ == "__main__":

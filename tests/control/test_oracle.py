@@ -1,5 +1,7 @@
 """The oracle proves the tasks solvable: success rates on held-out robots."""
 
+from dataclasses import replace
+
 import gymnasium
 import numpy as np
 import pytest
@@ -109,8 +111,6 @@ def test_the_hole_mouth_is_passed_only_when_aligned_over_it():
 
 
 def test_the_control_law_cancels_each_joints_damping():
-    from dataclasses import replace
-
     base = nominal_spec("I")
     torques = {}
     for damping in (0.5, 20.0):

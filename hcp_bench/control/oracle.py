@@ -14,7 +14,8 @@ damping keeps slow gets less (IK weights (1 - f / tau_max)^2 min(1, v_max / FAST
 v_max = (tau_max - f) / c). Every control step q* is solved again from the joints' actual
 angles, so that joints that lag behind stay behind and the others make up for them. A joint
 that pushes with its whole limit and does not turn while `poi` has stopped short is stuck
-(friction, a load it cannot lift, a contact): it is locked where it is and the plan redone.
+(friction, a load it cannot lift, a contact): it is locked where it is and the plan redone,
+until the next stage of the plan (over the hole, then down it), which frees it again.
 
 - reacher: q* puts `poi` on the goal;
 - peg insertion: a script of waypoints, each with the peg within PEG_TILT of upright as far as
@@ -98,7 +99,10 @@ class OracleController:
         robot and the goal, so that an episode's plan does not depend on the episodes before it."""
         self._episode = None
         self.locked = np.zeros(0, dtype=bool)
-        """Joints found stuck this episode (saturated and not moving): the plan leaves them where they are."""
+        """Joints found stuck in this stage of the plan (saturated and not moving): the plan
+        leaves them where they are."""
+        self._mobility = np.zeros(0)
+        """How much of the IK's motion each joint gets, unless it is locked."""
         self._recent: list[tuple[np.ndarray, np.ndarray]] = []
         """(q, poi position) of the last STALL_STEPS control steps."""
         self.waypoints: list[Waypoint] = []
@@ -126,8 +130,9 @@ class OracleController:
             points, kinds, axis, floor = [goal], ["goal"], None, None
         spare = np.clip(1.0 - model.friction / env.robot.torque_limits, 0.0, 1.0)
         top_speed = spare * env.robot.torque_limits / model.damping  # rad/s where damping eats the rest
-        mobility = np.where(self.locked, 0.0, spare**2 * np.minimum(1.0, top_speed / FAST_JOINT))
-        self._ik_options = dict(axis=axis, axis_tolerance=PEG_TILT, weights=mobility, floor=floor, best_effort=True)
+        self._mobility = spare**2 * np.minimum(1.0, top_speed / FAST_JOINT)
+        weights = np.where(self.locked, 0.0, self._mobility)
+        self._ik_options = dict(axis=axis, axis_tolerance=PEG_TILT, weights=weights, floor=floor, best_effort=True)
         self.waypoints = []
         for point, kind in zip(points, kinds):
             # where the point is out of reach, the nearest configuration found
@@ -158,8 +163,7 @@ class OracleController:
             self._plan()
         q, qd = env.robot.joint_state()
         position = model.poi_position(q)
-        while len(self.waypoints) > 1 and self._passed(position):
-            self.waypoints.pop(0)
+        self._advance(position)
         target = self._target(model, q, position)
         torque = self._torque(model, q, qd, target)
         if self._stuck(q, position, target, torque):
@@ -174,6 +178,16 @@ class OracleController:
         """A generator drawn from the seed, the robot and the goal alone."""
         goal_micrometres = np.round(self.env.goal * 1e6).astype(np.int64) % 2**32
         return np.random.default_rng([self.seed, zlib.crc32(self.env.robot_spec.robot_id.encode()), *goal_micrometres])
+
+    def _advance(self, position: np.ndarray) -> None:
+        """Drops the waypoints `poi` is done with. At a new stage of the plan (over the hole,
+        down it) the locked joints are free again: the load or the contact that held them
+        may be gone, and the plan's configurations already keep them where they were locked."""
+        while len(self.waypoints) > 1 and self._passed(position):
+            passed = self.waypoints.pop(0)
+            if passed.kind != self.waypoints[0].kind and self.locked.any():
+                self.locked[:] = False
+                self._ik_options["weights"] = self._mobility
 
     def _passed(self, position: np.ndarray) -> bool:
         """Whether `poi` is done with the current waypoint: it has reached it, or, on the way

@@ -81,6 +81,21 @@ def test_a_saturated_joint_that_does_not_turn_while_poi_stalls_gets_locked():
     assert still[-1] and oracle.locked.tolist() == [i == 1 for i in range(len(q))]
 
 
+def test_locked_joints_are_freed_when_the_plan_reaches_its_next_stage():
+    env, oracle = _peg_oracle(nominal_spec("I"))
+    oracle.locked[1] = True
+    oracle._plan()
+    assert oracle._ik_options["weights"][1] == 0.0
+    assert oracle.waypoints[0].kind == oracle.waypoints[1].kind == "transit"
+    oracle._advance(oracle.waypoints[0].position)  # on to the next transit waypoint: the same stage
+    assert oracle.waypoints[0].kind == "transit" and oracle.locked[1]
+    while oracle.waypoints[1].kind == "transit":
+        oracle.waypoints.pop(0)
+    oracle._advance(oracle.waypoints[0].position)  # on to the hole's mouth: the next stage
+    assert oracle.waypoints[0].kind == "mouth"
+    assert not oracle.locked.any() and oracle._ik_options["weights"][1] > 0.0
+
+
 def test_waypoints_the_arm_cannot_hold_up_are_skipped(bank):
     """I-test-0029 cannot hold its start pose (gravity at its shoulder beyond the limit)."""
     env, oracle = _peg_oracle(bank.robot("I-test-0029"))

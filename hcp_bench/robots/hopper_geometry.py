@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from hcp_bench.robots.spec import RobotSpec
 
+ROOT_JOINTS = ("rootx", "rootz", "rooty")
+"""The hopper's planar root: prismatic x, prismatic z (the torso centre's height), pitch."""
 FOOT_HEIGHT = 0.1
 """Height of the foot's axis when the hopper stands on the ground (Gym's)."""
 

@@ -13,7 +13,7 @@ from pathlib import Path
 from hcp_bench.robots.spec import RobotSpec
 
 TOOLS = ("gripper", "peg")
-ARMATURE_GEAR_RATIO = 50
+ARMATURE_GEAR_RATIO = 200
 """N of the geared rotors that carry the armature: a rotor of inertia I_a / N^2 geared N:1."""
 
 

@@ -12,7 +12,12 @@ module does:
 - damping and dry friction act through a velocity motor with target velocity 0 whose maximum
   force is `friction + damping * |v|`, refreshed before every simulation step. The motor is
   solved implicitly, so it never overshoots: it gives Coulomb friction (it holds the joint
-  against any torque below `friction`) plus viscous damping, and stops an overdamped joint;
+  against any torque below `friction`) plus viscous damping, and stops an overdamped joint.
+  It sits on whichever side of the gear carries more inertia: on the joint, or on its rotor
+  (with its force divided by N). PyBullet's solver hands momentum across the gear at a rate
+  set by the ratio of the two inertias per iteration; a motor on the light side stops that
+  side at once and the heavy side's momentum does not follow within the iterations, so the
+  armature dropped out whenever friction bit (see `docs/decisions.md#friction-motor`);
 - PyBullet's default link damping (0.04) is removed.
 
 The robot therefore owns its stepping: `LoadedRobot.step(torques, substeps)` applies the
@@ -26,10 +31,12 @@ import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio
 
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO, render_urdf, write_urdf
 from hcp_bench.sim.bullet import pybullet
+from hcp_bench.sim.model import mass_matrix, pinocchio_model
 
 GRAVITY = -9.81
 
@@ -40,8 +47,13 @@ class SimulationSettings:
 
     time_step: float = 0.002
     """Seconds per `stepSimulation`."""
-    solver_iterations: int = 50
-    """PyBullet's `numSolverIterations`."""
+    solver_iterations: int = 30
+    """PyBullet's `numSolverIterations`: sweeps over all constraints, contacts included."""
+    joint_constraint_iterations: int = 4
+    """PyBullet's `numNonContactInnerIterations`: sweeps over the joint constraints (friction
+    motors, armature gears, limits) within each of those. The gears need many sweeps to hand
+    momentum between light links and heavy rotors; contacts do not, so they get fewer
+    (`docs/decisions.md#friction-motor`)."""
 
 
 def connect(settings: SimulationSettings = SimulationSettings()) -> int:
@@ -56,6 +68,7 @@ def configure(client_id: int, settings: SimulationSettings = SimulationSettings(
     pybullet.setTimeStep(settings.time_step, physicsClientId=client_id)
     pybullet.setPhysicsEngineParameter(
         numSolverIterations=settings.solver_iterations,
+        numNonContactInnerIterations=settings.joint_constraint_iterations,
         deterministicOverlappingPairs=1,
         physicsClientId=client_id,
     )
@@ -78,6 +91,9 @@ class LoadedRobot:
     urdf_path: str
     rotor_indices: tuple[int, ...] = ()
     """PyBullet joint indices of the armature rotors, one per actuated joint."""
+    motor_on_rotor: tuple[bool, ...] = ()
+    """Per actuated joint, whether its friction and damping motor sits on the rotor (the side
+    of the gear with more inertia) instead of the joint."""
     joints: dict[str, int] = field(default_factory=dict)
     """Every joint's PyBullet index by name (fixed ones and the hopper's root joints too)."""
     links: dict[str, int] = field(default_factory=dict)
@@ -85,7 +101,16 @@ class LoadedRobot:
 
     def __post_init__(self) -> None:
         # plain lists: refresh_joint_motors runs every substep, where numpy's per-call cost shows
-        self._motor_terms = list(zip(map(float, self.spec.friction), map(float, self.spec.damping)))
+        on_rotor = self.motor_on_rotor or (False,) * self.dof
+        # a torque on the rotor reaches the joint N times larger
+        scales = [1.0 / ARMATURE_GEAR_RATIO if rotor else 1.0 for rotor in on_rotor]
+        self._motor_terms = [
+            (float(friction) * scale, float(damping) * scale)
+            for friction, damping, scale in zip(self.spec.friction, self.spec.damping, scales)
+        ]
+        self._motor_joints = [
+            rotor if on else joint for joint, rotor, on in zip(self.joint_indices, self.rotor_indices, on_rotor)
+        ]
         self._zeros = [0.0] * len(self.joint_indices)
         self.refresh_joint_motors()
 
@@ -112,12 +137,15 @@ class LoadedRobot:
         self.refresh_joint_motors()
 
     def refresh_joint_motors(self) -> None:
-        """Sets each joint's friction motor to `friction + damping * |v|` for the next step."""
+        """Sets each joint's friction motor to `friction + damping * |v|` for the next step.
+
+        `v` is the joint's speed; a motor on the rotor gets the force divided by N.
+        """
         states = pybullet.getJointStates(self.body_id, self.joint_indices, physicsClientId=self.client_id)
         forces = [friction + damping * abs(state[1]) for (friction, damping), state in zip(self._motor_terms, states)]
         pybullet.setJointMotorControlArray(
             self.body_id,
-            self.joint_indices,
+            self._motor_joints,
             pybullet.VELOCITY_CONTROL,
             targetVelocities=self._zeros,
             forces=forces,
@@ -194,6 +222,7 @@ def load_robot(
     _check_inertia(spec, tool, body_id, links, client_id)
     for joint in spec.actuated_joints:
         _gear_rotor(body_id, names[joint], links[f"{joint}_rotor"], client_id)
+    link_inertias = joint_link_inertias(spec, tool)
     return LoadedRobot(
         spec=spec,
         client_id=client_id,
@@ -204,9 +233,24 @@ def load_robot(
         tool=tool,
         urdf_path=str(path),
         rotor_indices=tuple(names[f"{j}_rotor"] for j in spec.actuated_joints),
+        motor_on_rotor=tuple(bool(a > i) for a, i in zip(spec.armature, link_inertias)),
         joints=names,
         links=links,
     )
+
+
+def joint_link_inertias(spec: RobotSpec, tool: str = "gripper") -> np.ndarray:
+    """Per actuated joint, the inertia its own link shows about it, armature left out.
+
+    That is 1 / (M^-1)_jj at q = 0: the inertia the solver sees when it pushes that joint alone
+    with the rest of the robot free, as it does with the joint's motor row. Compared with the
+    armature, it says which side of the gear is heavier.
+    """
+    model = pinocchio_model(spec, tool)
+    model.armature = np.zeros(model.nv)
+    inverse = np.linalg.inv(mass_matrix(model, pinocchio.neutral(model)))
+    columns = [model.joints[model.getJointId(joint)].idx_v for joint in spec.actuated_joints]
+    return 1.0 / inverse[columns, columns]
 
 
 def _gear_rotor(body_id: int, joint_link: int, rotor_link: int, client_id: int) -> None:

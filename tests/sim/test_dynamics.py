@@ -6,8 +6,10 @@ import pybullet
 import pytest
 
 from hcp_bench.robots import sample_robots
+from hcp_bench.robots.bank import load_bank
 from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO
 from hcp_bench.sim import load_robot, pinocchio_model
+from hcp_bench.sim.fidelity import model_acceleration
 from hcp_bench.sim.model import mass_matrix
 from tests.conftest import nominal_spec
 
@@ -188,3 +190,80 @@ def test_torques_are_clipped_and_checked(client):
     robot = load_robot(nominal_spec("I"), client)
     with pytest.raises(ValueError, match=r"expected shape \(7,\)"):
         robot.step(np.zeros(6))
+
+
+def test_a_joint_decelerating_under_friction_keeps_its_armature(client):
+    """The issue's reproduction: E-test-0002's wrist, 2 rad/s against -9 N m and 9.57 N m of friction.
+
+    With the friction motor on the light link, PyBullet stopped the link dead within the step
+    (0.000 rad/s) while its rotor still turned: the armature had dropped out.
+    """
+    spec = load_bank().robot("E-test-0002")
+    robot = load_robot(spec, client)
+    model = pinocchio_model(spec)
+    q, qd, tau = np.zeros(robot.dof), np.zeros(robot.dof), np.zeros(robot.dof)
+    qd[-1], tau[-1] = 2.0, -9.0
+    robot.reset_joint_state(q, qd)
+    robot.step(tau, substeps=1)
+    expected = qd + DT * model_acceleration(spec, model, model.createData(), q, qd, tau)
+    assert expected[-1] == pytest.approx(1.975, abs=1e-3)
+    assert robot.joint_state()[1][-1] == pytest.approx(expected[-1], abs=0.01)
+
+
+# (joint, armature): the wrist's link is light, so its friction motor sits on the rotor; the
+# base carries the whole arm, so a light armature leaves its motor on the joint.
+MOTOR_SIDES = [(6, 2.68), (0, 0.01)]
+
+
+def _one_joint_spec(joint, armature, friction, damping=0.01):
+    """Type I, nominal; `joint` has the given dynamics, the others are held by friction."""
+    frictions, dampings, armatures = list(HOLD + (10.0,)), [0.01] * 7, [0.01] * 7
+    frictions[joint], dampings[joint], armatures[joint] = friction, damping, armature
+    return nominal_spec("I", friction=tuple(frictions), damping=tuple(dampings), armature=tuple(armatures))
+
+
+@pytest.mark.parametrize("joint, armature", MOTOR_SIDES)
+def test_friction_holds_a_joint_against_any_torque_below_it(client, joint, armature):
+    """5 % below its friction a joint stays; 5 % above it turns.
+
+    The base joint holds exactly. A wrist, at the end of a chain of held joints and gears,
+    creeps by the solver's residual (about 3e-4 rad/s at 100 iterations, docs/decisions.md),
+    which stays far below the motion 5 % more torque makes.
+    """
+    _zero_gravity(client)
+    friction = 5.0
+    moved = {}
+    for torque in (0.95 * friction, 1.05 * friction):
+        spec = _one_joint_spec(joint, armature, friction)
+        robot = load_robot(spec, client)
+        assert robot.motor_on_rotor[joint] == (joint == 6)  # both placements are tried
+        torques = np.zeros(7)
+        torques[joint] = torque
+        for _ in range(100):
+            robot.step(torques)
+        moved[torque] = abs(robot.joint_state()[0][joint])
+        pybullet.removeBody(robot.body_id, physicsClientId=client)
+    assert moved[1.05 * friction] > 1e-3
+    assert moved[0.95 * friction] < (1e-6 if joint == 0 else 0.05 * moved[1.05 * friction])
+
+
+@pytest.mark.parametrize("joint, armature", MOTOR_SIDES)
+def test_a_joint_slowed_by_friction_stops_when_the_model_says(client, joint, armature):
+    """(I + I_a) qdd = -f - c qd from 2 rad/s stops at t = (I / c) ln(1 + c qd0 / f)."""
+    _zero_gravity(client)
+    friction, damping, speed = 3.0, 2.0, 2.0
+    spec = _one_joint_spec(joint, armature, friction, damping)
+    inertia = _mass_matrix(spec)[joint, joint]  # the other joints stay still
+    expected = inertia / damping * np.log(1.0 + damping * speed / friction)
+    robot = load_robot(spec, client)
+    velocities = np.zeros(7)
+    velocities[joint] = speed
+    robot.reset_joint_state(np.zeros(7), velocities)
+    trace = [speed]
+    while trace[-1] > 1e-3 and len(trace) < 10 * expected / DT:
+        robot.step()
+        trace.append(robot.joint_state()[1][joint])
+    # the step where the speed crossed zero, interpolated within it
+    steps = len(trace) - 2 + trace[-2] / (trace[-2] - trace[-1])
+    assert steps * DT == pytest.approx(expected, rel=0.05)
+    assert abs(trace[-1]) < 1e-3  # and it stays stopped

@@ -7,6 +7,7 @@ import json
 import sys
 from pathlib import Path
 
+from hcp_bench.robots.export import EXPORT_FORMATS
 from hcp_bench.robots.types import ROBOT_TYPES
 from hcp_bench.robots.urdf import TOOLS
 
@@ -18,13 +19,14 @@ class UserError(Exception):
 
 
 def _robots_sample(args: argparse.Namespace) -> None:
+    from hcp_bench.robots.export import export_robot
     from hcp_bench.robots.sampling import sample_robots
-    from hcp_bench.robots.urdf import render_urdf
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for spec in sample_robots(args.type, args.count, args.seed):
-        (out / f"{spec.robot_id}.urdf").write_text(render_urdf(spec, args.tool))
+        suffix, text = export_robot(spec, args.format, args.tool)
+        (out / f"{spec.robot_id}{suffix}").write_text(text)
         (out / f"{spec.robot_id}.json").write_text(json.dumps(spec.to_dict(), indent=2) + "\n")
         print(out / spec.robot_id)
 
@@ -52,8 +54,11 @@ def _robots_show(args: argparse.Namespace) -> None:
 
     bank = load_bank()
     if args.grid:
-        specs = [bank.group(f"{kind}/train")[args.index] for kind in GRID_TYPES]
-        image = render_grid(specs, list(GRID_TYPES))
+        groups = [bank.group(f"{kind}/train") for kind in GRID_TYPES]
+        count = min(len(group) for group in groups)
+        if not 0 <= args.index < count:
+            raise UserError(f"--index {args.index}: --grid draws robots 0..{count - 1} of each type")
+        image = render_grid([group[args.index] for group in groups])
     else:
         group = bank.group(f"{args.type}/{args.pool}")
         if not 0 <= args.index < len(group):
@@ -115,11 +120,19 @@ def build_parser() -> argparse.ArgumentParser:
     robots = commands.add_parser("robots", help="sample, encode and picture robots").add_subparsers(
         dest="action", required=True
     )
-    sample = robots.add_parser("sample", help="write ROBOT_ID.urdf and ROBOT_ID.json per sampled robot")
+    sample = robots.add_parser(
+        "sample", help="write ROBOT_ID.urdf (or ROBOT_ID.xml, MJCF) and ROBOT_ID.json per sampled robot"
+    )
     sample.add_argument("--type", required=True, choices=list(ROBOT_TYPES))
     sample.add_argument("--count", type=int, default=1)
     sample.add_argument("--seed", type=int, default=0)
     sample.add_argument("--tool", choices=TOOLS, default="gripper")
+    sample.add_argument(
+        "--format",
+        choices=list(EXPORT_FORMATS),
+        default="urdf",
+        help="urdf: portable URDF (no armature rotors, damping and friction in <dynamics>); mjcf: MuJoCo XML",
+    )
     sample.add_argument("--out", required=True, help="output folder")
     sample.set_defaults(run=_robots_sample)
 
@@ -130,12 +143,12 @@ def build_parser() -> argparse.ArgumentParser:
     encode.add_argument("--tool", choices=TOOLS, default="gripper")
     encode.set_defaults(run=_robots_encode)
 
-    show = robots.add_parser("show", help="render a robot of the bank to a PNG")
+    show = robots.add_parser("show", help="render a robot of the bank to a PNG, its joints marked")
     show.add_argument("--type", choices=list(ROBOT_TYPES), default="I")
     show.add_argument("--index", type=int, default=0, help="robot index in the bank group")
     show.add_argument("--pool", choices=("train", "val", "test"), default="train")
     show.add_argument("--tool", choices=TOOLS, default="gripper")
-    show.add_argument("--grid", action="store_true", help="one robot of every type in one picture")
+    show.add_argument("--grid", action="store_true", help="robot --index of every type (train) in one picture")
     show.add_argument("--out", default="robot.png")
     show.set_defaults(run=_robots_show)
 

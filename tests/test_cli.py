@@ -13,7 +13,17 @@ def test_sample_writes_urdf_and_json(tmp_path, capsys):
     assert names == sorted(f"E-s0-000{i}.{ext}" for i in range(3) for ext in ("json", "urdf"))
     spec = json.loads((tmp_path / "E-s0-0000.json").read_text())
     assert spec["robot_type"] == "E" and len(spec["damping"]) == 6
-    assert "<robot" in (tmp_path / "E-s0-0000.urdf").read_text()
+    urdf = (tmp_path / "E-s0-0000.urdf").read_text()
+    assert "<robot" in urdf and "<dynamics" in urdf and "_rotor" not in urdf  # the portable URDF
+
+
+def test_sample_writes_mjcf(tmp_path, capsys):
+    mujoco = pytest.importorskip("mujoco")
+    argv = ["robots", "sample", "--type", "E", "--count", "1", "--out", str(tmp_path), "--format", "mjcf"]
+    assert main(argv) == 0
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["E-s0-0000.json", "E-s0-0000.xml"]
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "E-s0-0000.xml"))
+    assert model.njnt == model.nu == 6 and model.site("poi").id >= 0
 
 
 @pytest.mark.parametrize("kind,dim", [("kinematic", 48), ("kinematic_world", 48), ("dynamics", 28), ("random", 28)])

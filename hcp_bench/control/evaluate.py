@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterator
 
 import gymnasium
 
 from hcp_bench.control.oracle import OracleController
 from hcp_bench.robots.bank import load_bank
 
+HUNDRED = 100
 TASK_ENVS = {
     "reacher": ("hcp_bench/Reacher-v0", {}),
     "peg-fixed": ("hcp_bench/PegInsertion-v0", {"hole": "fixed"}),
@@ -24,20 +26,25 @@ def oracle_success(task: str, robot_type: str, robots: int = 100, group: str = "
 
 def oracle_solved(task: str, specs: list) -> int:
     """How many of `specs` the oracle solves, one episode each (episode k seeded with k)."""
+    return sum(oracle_outcomes(task, specs))
+
+
+def oracle_outcomes(task: str, specs: list) -> Iterator[bool]:
+    """Whether the oracle solves each of `specs`, one episode each (episode k seeded with k)."""
     import hcp_bench  # noqa: F401  (registers the ids)
 
     env_id, kwargs = TASK_ENVS[task]
     env = gymnasium.make(env_id, robot=specs[0], mode="eval", **kwargs)
     oracle = OracleController(env)
-    successes = 0
-    for seed, spec in enumerate(specs):
-        observation, info = env.reset(seed=seed, options={"robot": spec})
-        terminated = truncated = False
-        while not (terminated or truncated):
-            observation, _, terminated, truncated, info = env.step(oracle.act(observation))
-        successes += bool(info["is_success"])
-    env.close()
-    return successes
+    try:
+        for seed, spec in enumerate(specs):
+            observation, info = env.reset(seed=seed, options={"robot": spec})
+            terminated = truncated = False
+            while not (terminated or truncated):
+                observation, _, terminated, truncated, info = env.step(oracle.act(observation))
+            yield bool(info["is_success"])
+    finally:
+        env.close()
 
 
 def main() -> None:
@@ -48,7 +55,12 @@ def main() -> None:
     args = parser.parse_args()
     for robot_type in args.types.split(","):
         specs = load_bank().group(f"{robot_type}/test")[: args.robots]
-        solved, count = oracle_solved(args.task, specs), len(specs)
+        solved = 0
+        for index, success in enumerate(oracle_outcomes(args.task, specs), start=1):
+            solved += success
+            if len(specs) > HUNDRED and index % HUNDRED == 0:  # progress on long runs, per hundred
+                print(f"  robots 0-{index - 1}: {solved} solved", flush=True)
+        count = len(specs)
         print(f"{args.task} {robot_type}: {100 * solved / count:.1f} % ({solved} of {count} test robots)", flush=True)
 
 

@@ -1,17 +1,26 @@
-"""What every hcp-bench env shares: its PyBullet client, its robot pool, and robot switching."""
+"""What every hcp-bench env shares: its PyBullet client, its robot pool, and robot switching.
+
+A reset whose forced robot is unknown or of the wrong family raises a ValueError before it
+changes anything: the env stays exactly as it was (same robot, state and random generator).
+A reset that fails later leaves the env refusing to step until a reset succeeds. An env that
+is dropped without `close()` disconnects its client when it is garbage-collected.
+"""
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium
 import numpy as np
+from gymnasium.error import ResetNeeded
 
-from hcp_bench.envs.robot_pool import RobotPool, make_pool
+from hcp_bench.envs.robot_pool import RobotPool, check_family, make_pool
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.loading import LoadedRobot, SimulationSettings, connect, load_robot
+from hcp_bench.sim.render import Camera, camera_image, image_size
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -26,6 +35,12 @@ class PhysicsSettings:
     @property
     def control_period(self) -> float:
         return self.time_step * self.substeps
+
+
+RENDER_WIDTH = 320
+"""Default width (pixels) of the frames `render()` returns."""
+RENDER_HEIGHT = 240
+"""Default height (pixels) of the frames `render()` returns."""
 
 
 class RobotEnv(gymnasium.Env):
@@ -45,7 +60,10 @@ class RobotEnv(gymnasium.Env):
         robot: str | RobotSpec | None = None,
         render_mode: str | None = None,
         physics: PhysicsSettings | None = None,
+        width: int = RENDER_WIDTH,
+        height: int = RENDER_HEIGHT,
     ) -> None:
+        """`width` and `height` are the pixels of the frames `render()` returns."""
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
                 f"render_mode: expected one of {self.metadata['render_modes']} or None, got {render_mode!r}"
@@ -53,10 +71,15 @@ class RobotEnv(gymnasium.Env):
         split = split if split is not None or robot is not None else self.default_split
         self.pool: RobotPool = make_pool(self.task, split, pool, robot, self.family)
         self.render_mode = render_mode
+        self.render_width, self.render_height = image_size(width, height)
         self.physics = physics or self.default_physics
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.physics.control_period)}
         self.client_id = connect(SimulationSettings(time_step=self.physics.time_step))
+        self._disconnect = weakref.finalize(self, _disconnect, self.client_id)
+        """Disconnects the client once: at `close()`, or when the env is garbage-collected."""
         self.robot: LoadedRobot | None = None
+        self._cannot_step: str | None = "call reset() before step()"
+        """Why `step` is refused; None once a reset has succeeded."""
 
     # -- robots ---------------------------------------------------------------------------
     @property
@@ -70,22 +93,65 @@ class RobotEnv(gymnasium.Env):
         """The current robot's position in the pool (-1 if it was forced from outside it)."""
         return self.pool.index(self.robot_spec.robot_id)
 
-    def _choose_robot(self, options: dict[str, Any] | None) -> RobotSpec:
+    def _forced_robot(self, options: dict[str, Any] | None) -> RobotSpec | None:
+        """The robot `options["robot"]` forces (an id or a RobotSpec), checked for this env; None: draw one."""
         requested = (options or {}).get("robot")
         if requested is None:
-            return self.pool.draw(self.np_random)
-        if isinstance(requested, RobotSpec):
-            return requested
-        return self.pool.find(str(requested))
+            return None
+        spec = requested if isinstance(requested, RobotSpec) else self.pool.find(str(requested))
+        return check_family(spec, self.family, self.task)
 
     def _switch_robot(self, spec: RobotSpec) -> None:
+        """Loads `spec` in place of the current robot (kept if it is the same robot)."""
         if self.robot is not None and self.robot.spec == spec:
             return
         if self.robot is not None:
             pybullet.removeBody(self.robot.body_id, physicsClientId=self.client_id)
-        self.robot = load_robot(spec, self.client_id, self.tool)
+            self.robot = None
+        bodies = self._body_ids()
+        try:
+            self.robot = load_robot(spec, self.client_id, self.tool)
+        except BaseException:
+            for body in self._body_ids() - bodies:  # what the failed load left in the scene
+                pybullet.removeBody(body, physicsClientId=self.client_id)
+            raise
+
+    def _body_ids(self) -> set[int]:
+        count = pybullet.getNumBodies(physicsClientId=self.client_id)
+        return {pybullet.getBodyUniqueId(i, physicsClientId=self.client_id) for i in range(count)}
 
     # -- gymnasium ------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Draws a robot from the pool (or takes `options["robot"]`), loads it and starts an episode.
+
+        A forced robot that is unknown or wrong for the env raises a ValueError before anything
+        changes. A failure after that leaves `step` refused until a reset succeeds.
+        """
+        if self.client_id is None:
+            raise RuntimeError("the env is closed; make a new one")
+        forced = self._forced_robot(options)
+        super().reset(seed=seed)
+        self._cannot_step = "the last reset did not finish; call reset() again before step()"
+        try:
+            self._switch_robot(forced if forced is not None else self.pool.draw(self.np_random))
+            observation, info = self._start_episode()
+        except Exception as error:
+            self._cannot_step = (
+                f"the last reset failed ({type(error).__name__}: {error}); call reset() again before step()"
+            )
+            raise
+        self._cannot_step = None
+        return observation, info
+
+    def _start_episode(self) -> tuple[Any, dict[str, Any]]:
+        """Sets the loaded robot's start state and the task's scene; the first observation and info."""
+        raise NotImplementedError
+
+    def _check_ready(self) -> None:
+        """Raises ResetNeeded (saying why) unless the last reset succeeded."""
+        if self._cannot_step is not None:
+            raise ResetNeeded(self._cannot_step)
+
     def _check_action(self, action) -> np.ndarray:
         action = np.asarray(action, dtype=np.float64)
         if action.shape != self.action_space.shape:
@@ -94,23 +160,32 @@ class RobotEnv(gymnasium.Env):
             raise ValueError(f"action: contains non-finite values {action}")
         return np.clip(action, -1.0, 1.0)
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
+        """The scene as an RGB array (height x width x 3, uint8) in `render_mode="rgb_array"`."""
         if self.render_mode != "rgb_array":
             return None
-        width, height = 320, 240
-        target, distance, yaw, pitch = self._camera()
-        view = pybullet.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
-        projection = pybullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 10.0)
-        _, _, rgba, _, _ = pybullet.getCameraImage(
-            width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER, physicsClientId=self.client_id
-        )
-        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
+        self._place_render_markers()
+        return camera_image(self.client_id, self._camera(), self.render_width, self.render_height)
 
-    def _camera(self):
+    def _place_render_markers(self) -> None:
+        """Creates (at the first frame) and places the scene's visual-only markers, if any."""
+
+    def _camera(self) -> Camera:
+        """(target, distance, yaw, pitch) of the camera `render` looks through."""
         return (0.45, 0.0, 0.25), 1.6, 35.0, -25.0
 
     def close(self) -> None:
-        if getattr(self, "client_id", None) is not None:
-            pybullet.disconnect(self.client_id)
-            self.client_id = None
+        """Disconnects the env's client; closing again does nothing."""
+        disconnect = getattr(self, "_disconnect", None)
+        if disconnect is not None:
+            disconnect()
+        self.client_id = None
+        self.robot = None
+        self._cannot_step = "the env is closed"
         super().close()
+
+
+def _disconnect(client_id: int) -> None:
+    """Disconnects `client_id` if it is still connected (an env's finalizer: it must not hold the env)."""
+    if pybullet.getConnectionInfo(client_id)["isConnected"]:
+        pybullet.disconnect(client_id)

@@ -11,15 +11,17 @@ time limit); `mode="eval"` ends an episode at the first success.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
-from hcp_bench.envs.base import PhysicsSettings, RobotEnv
+from hcp_bench.envs.base import RENDER_HEIGHT, RENDER_WIDTH, PhysicsSettings, RobotEnv
 from hcp_bench.envs.robot_model import RobotModel
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import MAX_JOINTS
+from hcp_bench.sim.render import add_marker, move_body
 
 SUCCESS_DISTANCE = 0.02
 ACTION_PENALTY = 0.1
@@ -28,6 +30,10 @@ MODES = ("train", "eval")
 POSITION_BOUND = 5.0  # rad: the widest joint range (+-4.71) plus noise
 VELOCITY_BOUND = 101.0  # rad/s: PyBullet's joint speed cap (100) plus noise
 WORKSPACE_BOUND = 2.0  # m: every poi stays within this box around the base
+GOAL_RGBA = (0.1, 0.85, 0.2, 1.0)
+"""Green: the goal marker of rendered frames, a sphere of radius SUCCESS_DISTANCE."""
+MODEL_CACHE_SIZE = 64
+"""Pinocchio models an env keeps (about 0.17 MB each); the least recently used goes first."""
 
 
 def goal_reward(achieved_goal, desired_goal, action_penalty=0.0) -> np.ndarray:
@@ -47,10 +53,14 @@ class GoalEnv(RobotEnv):
         mode: str = "train",
         render_mode: str | None = None,
         physics: PhysicsSettings | None = None,
+        width: int = RENDER_WIDTH,
+        height: int = RENDER_HEIGHT,
     ) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {list(MODES)}, got {mode!r}")
-        super().__init__(split=split, pool=pool, robot=robot, render_mode=render_mode, physics=physics)
+        super().__init__(
+            split=split, pool=pool, robot=robot, render_mode=render_mode, physics=physics, width=width, height=height
+        )
         self.mode = mode
         self.action_space = spaces.Box(-1.0, 1.0, (MAX_JOINTS,), dtype=np.float32)
         workspace = spaces.Box(-WORKSPACE_BOUND, WORKSPACE_BOUND, (3,), dtype=np.float64)
@@ -65,7 +75,7 @@ class GoalEnv(RobotEnv):
         self.goal = np.zeros(3)
         self.episode = 0
         """Counts resets, so that controllers can tell a new episode."""
-        self._models: dict[str, RobotModel] = {}
+        self._models: OrderedDict[str, RobotModel] = OrderedDict()
 
     # -- what a task defines ------------------------------------------------------------------
     def _start_configuration(self, model: RobotModel) -> np.ndarray:
@@ -79,16 +89,22 @@ class GoalEnv(RobotEnv):
 
     # -- gymnasium ------------------------------------------------------------------------
     def robot_model(self, spec: RobotSpec | None = None) -> RobotModel:
-        """The Pinocchio model of `spec` (default: the current robot), cached per robot."""
-        spec = spec or self.robot_spec
-        if spec.robot_id not in self._models:
-            self._models[spec.robot_id] = RobotModel(spec, self.tool)
-        return self._models[spec.robot_id]
+        """The Pinocchio model of `spec` (default: the current robot).
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        The last MODEL_CACHE_SIZE robots' models are kept; an evicted one is built again.
+        """
+        spec = spec or self.robot_spec
+        model = self._models.get(spec.robot_id)
+        if model is None or model.spec != spec:
+            model = RobotModel(spec, self.tool)
+            self._models[spec.robot_id] = model
+        self._models.move_to_end(spec.robot_id)
+        while len(self._models) > MODEL_CACHE_SIZE:
+            self._models.popitem(last=False)
+        return model
+
+    def _start_episode(self):
         self.episode += 1
-        self._switch_robot(self._choose_robot(options))
         self._arrange_scene()
         q = self._start_configuration(self.robot_model())
         self.robot.reset_joint_state(q)
@@ -97,6 +113,7 @@ class GoalEnv(RobotEnv):
         return observation, self._info(observation, 0.0)
 
     def step(self, action):
+        self._check_ready()
         action = self._check_action(action)
         real = action[: self.robot.dof]
         self.robot.step(real * self.robot.torque_limits, self.physics.substeps)
@@ -139,3 +156,12 @@ class GoalEnv(RobotEnv):
             "robot_id": self.robot_spec.robot_id,
             "action_penalty": penalty,
         }
+
+    # -- rendering ------------------------------------------------------------------------
+    _goal_marker: int | None = None
+
+    def _place_render_markers(self) -> None:
+        """The goal as a green sphere of radius SUCCESS_DISTANCE (visual only: physics ignores it)."""
+        if self._goal_marker is None:
+            self._goal_marker = add_marker(self.client_id, self.goal, GOAL_RGBA, SUCCESS_DISTANCE)
+        move_body(self.client_id, self._goal_marker, self.goal)

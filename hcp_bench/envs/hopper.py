@@ -7,17 +7,23 @@ thigh, leg, foot angles) and the six velocities clipped to +-10; reward = forwar
 of 200 N m; 4 simulation steps of 2 ms per action (125 Hz), reset noise U[-0.005, 0.005] on
 every position and velocity. Each hopper starts standing, its torso lowered so that the foot
 touches the ground (the foot's axis at 0.1 m, as Gym's).
+
+Doing nothing scores: joint friction holds many hoppers upright under zero action, and they
+earn the alive bonus, about 1 per step, for the whole episode. `zero_action_return` measures
+that floor for a robot; see `docs/envs.md` for how many test hoppers stand.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import NamedTuple
 
+import gymnasium
 import numpy as np
 from gymnasium import spaces
 
 from hcp_bench.envs.base import PhysicsSettings, RobotEnv
-from hcp_bench.robots.hopper_geometry import standing_height
+from hcp_bench.envs.registration import HOPPER_EPISODE_STEPS
+from hcp_bench.robots.hopper_geometry import ROOT_JOINTS, standing_height
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
 
@@ -29,7 +35,6 @@ CONTROL_COST = 1e-3
 HEALTHY_REWARD = 1.0
 RESET_NOISE = 5e-3
 FLOOR_FRICTION = 0.9
-ROOT_JOINTS = ("rootx", "rootz", "rooty")
 
 
 class HopperEnv(RobotEnv):
@@ -39,7 +44,7 @@ class HopperEnv(RobotEnv):
     default_physics = PhysicsSettings(substeps=4)
 
     def __init__(self, *args, **kwargs) -> None:
-        """Arguments as `RobotEnv`'s: `split`, `pool`, `robot`, `render_mode`, `physics`."""
+        """Arguments as `RobotEnv`'s: `split`, `pool`, `robot`, `render_mode`, `physics`, `width`, `height`."""
         super().__init__(*args, **kwargs)
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         high = np.r_[np.full(5, np.inf), np.full(6, VELOCITY_CLIP)]
@@ -76,9 +81,7 @@ class HopperEnv(RobotEnv):
             and abs(qpos[2]) < HEALTHY_PITCH
         )
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        self._switch_robot(self._choose_robot(options))
+    def _start_episode(self):
         noise = self.np_random.uniform(-RESET_NOISE, RESET_NOISE, (2, 6))
         qpos = np.r_[0.0, standing_height(self.robot_spec), 0.0, 0.0, 0.0, 0.0] + noise[0]
         qvel = noise[1]
@@ -89,6 +92,7 @@ class HopperEnv(RobotEnv):
         return self._observation(qpos, qvel), {"robot_id": self.robot_spec.robot_id}
 
     def step(self, action):
+        self._check_ready()
         action = self._check_action(action)
         self.robot.step(action * self.robot.torque_limits, self.physics.substeps)
         qpos, qvel = self._state()
@@ -103,3 +107,43 @@ class HopperEnv(RobotEnv):
     def _camera(self):
         x = self._state()[0][0] if self.robot is not None else 0.0
         return (x, 0.0, 0.8), 3.0, 0.0, -5.0
+
+
+class ZeroActionReturn(NamedTuple):
+    """What a hopper earns by doing nothing for an episode."""
+
+    episode_return: float
+    steps: int
+    """Steps taken: the episode's length, or fewer if the hopper fell."""
+    terminated: bool
+    """Whether it fell (or left the healthy range) before the end."""
+
+
+def zero_action_return(
+    robot: str | RobotSpec,
+    steps: int = HOPPER_EPISODE_STEPS,
+    seed: int = 0,
+    env: gymnasium.Env | None = None,
+) -> ZeroActionReturn:
+    """The return of `robot` (a hopper's id or spec) under zero action, from the reset of `seed`.
+
+    The do-nothing score a hopper policy's return should be read against: a hopper that
+    friction holds up earns about `steps` without moving. `env`, a Hopper env (for example
+    `gymnasium.make("hcp_bench/Hopper-v0", ...)`), is reused if given; else one is made for
+    the robot and closed.
+    """
+    own_env = env is None
+    env = HopperEnv(robot=robot) if own_env else env
+    try:
+        env.reset(seed=seed, options={"robot": robot})
+        action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+        total = 0.0
+        for step in range(1, steps + 1):
+            _, reward, terminated, _, _ = env.step(action)
+            total += float(reward)
+            if terminated:
+                return ZeroActionReturn(total, step, True)
+        return ZeroActionReturn(total, steps, False)
+    finally:
+        if own_env:
+            env.close()

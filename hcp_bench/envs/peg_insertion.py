@@ -14,6 +14,7 @@ import numpy as np
 from hcp_bench.envs.goal_env import GoalEnv
 from hcp_bench.envs.robot_model import RobotModel
 from hcp_bench.sim.bullet import pybullet
+from hcp_bench.sim.render import Camera, add_visual_boxes, move_body
 
 TABLE_CENTRE = np.array([0.6, 0.0])
 TABLE_TOP = 0.05
@@ -24,6 +25,9 @@ TABLE_THICKNESS = 0.15
 TARGET_DEPTH = 0.05
 RANDOM_HOLE_RANGE = 0.1  # half-width of the cube the table moves in
 HOLES = ("fixed", "random")
+HOLE_RGBA = (0.12, 0.08, 0.06, 1.0)
+"""Dark brown: the hole's walls, floor and rim in rendered frames (visual only)."""
+RIM_WIDTH = 0.01
 
 
 class PegInsertionEnv(GoalEnv):
@@ -57,8 +61,38 @@ class PegInsertionEnv(GoalEnv):
     def _sample_goal(self) -> np.ndarray:
         return self.hole_centre - np.array([0.0, 0.0, TARGET_DEPTH])
 
-    def _camera(self):
-        return tuple(self.hole_centre + np.array([-0.1, 0.0, 0.1])), 1.2, 50.0, -30.0
+    # -- rendering ------------------------------------------------------------------------
+    _hole_marker: int | None = None
+
+    def _place_render_markers(self) -> None:
+        """The goal (`GoalEnv`'s) and the hole's walls, floor and rim, dark (visual only)."""
+        super()._place_render_markers()
+        if self._hole_marker is None:
+            self._hole_marker = add_visual_boxes(self.client_id, _hole_lining(), HOLE_RGBA)
+        move_body(self.client_id, self._hole_marker, self.table_offset)
+
+    def _camera(self) -> Camera:
+        """From the side and above: the arm's profile and the hole in front of it."""
+        return tuple(self.hole_centre + np.array([-0.15, 0.0, 0.1])), 1.0, 15.0, -35.0
+
+
+def _hole_lining() -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
+    """Thin boxes (half extents, centre) on the hole's inner walls and floor and around its mouth."""
+    x, y = TABLE_CENTRE
+    hole, skin, depth = HOLE_SIZE / 2, 0.001, HOLE_DEPTH / 2
+    wall_z, floor_z, rim_z = TABLE_TOP - depth, TABLE_TOP - HOLE_DEPTH + skin, TABLE_TOP + skin
+    rim = hole + RIM_WIDTH / 2
+    return [
+        ((skin, hole, depth), (x + hole - skin, y, wall_z)),
+        ((skin, hole, depth), (x - hole + skin, y, wall_z)),
+        ((hole, skin, depth), (x, y + hole - skin, wall_z)),
+        ((hole, skin, depth), (x, y - hole + skin, wall_z)),
+        ((hole, hole, skin), (x, y, floor_z)),
+        ((RIM_WIDTH / 2, hole + RIM_WIDTH, skin), (x + rim, y, rim_z)),
+        ((RIM_WIDTH / 2, hole + RIM_WIDTH, skin), (x - rim, y, rim_z)),
+        ((hole, RIM_WIDTH / 2, skin), (x, y + rim, rim_z)),
+        ((hole, RIM_WIDTH / 2, skin), (x, y - rim, rim_z)),
+    ]
 
 
 def _build_table(client_id: int) -> int:

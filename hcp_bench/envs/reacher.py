@@ -11,6 +11,7 @@ import numpy as np
 
 from hcp_bench.envs.goal_env import GoalEnv
 from hcp_bench.envs.robot_model import RobotModel
+from hcp_bench.sim.render import Camera
 
 START_BOX = (np.array([0.3, -0.2, 0.5]), np.array([0.6, 0.2, 0.7]))
 GOAL_BOX = (np.array([0.3, -0.3, -0.1]), np.array([0.6, 0.3, 0.3]))
@@ -31,3 +32,7 @@ class ReacherEnv(GoalEnv):
 
     def _sample_goal(self) -> np.ndarray:
         return self.np_random.uniform(*GOAL_BOX)
+
+    def _camera(self) -> Camera:
+        """The arm and the whole goal box."""
+        return (0.35, 0.0, 0.25), 1.35, 40.0, -22.0

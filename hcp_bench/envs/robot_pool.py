@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from hcp_bench.robots.bank import load_bank
+from hcp_bench.robots.bank import BANK_PATH, RobotBank, load_bank
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.splits import load_split
 
@@ -18,6 +18,8 @@ class RobotPool:
     name: str
     robots: tuple[RobotSpec, ...]
     split: str | None = None
+    bank: RobotBank | None = field(default=None, compare=False, repr=False)
+    """The bank `find` looks robots up in (default: the bank `split` pins, else the committed one)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_index", {spec.robot_id: i for i, spec in enumerate(self.robots)})
@@ -33,21 +35,36 @@ class RobotPool:
         return self.robots[int(rng.integers(len(self.robots)))]
 
     def find(self, robot_id: str) -> RobotSpec:
-        """The pool's robot `robot_id`, else any bank robot of that id."""
+        """The pool's robot `robot_id`, else the robot of that id in the pool's bank."""
         index = self.index(robot_id)
-        return self.robots[index] if index >= 0 else load_bank().robot(robot_id)
+        if index >= 0:
+            return self.robots[index]
+        bank = self.bank or (pinned_bank(self.split) if self.split is not None else load_bank())
+        return bank.robot(robot_id)
+
+
+def pinned_bank(split: str) -> RobotBank:
+    """The robot bank that `split` pins by hash (an error if the bank file is another)."""
+    return load_bank(BANK_PATH, load_split(split).bank_sha256)
+
+
+def check_family(spec: RobotSpec, family: str, task: str) -> RobotSpec:
+    """`spec`, if it is a robot of `family`; else a ValueError naming the robot and what `task` needs."""
+    if spec.family != family:
+        raise ValueError(f"robot {spec.robot_id!r} is a {spec.family}; the {task} env needs a {family}")
+    return spec
 
 
 def make_pool(task: str, split: str | None, pool: str, robot: str | RobotSpec | None, family: str) -> RobotPool:
     """The pool an env draws from; `robot` (an id or a spec) pins a single robot."""
+    bank = pinned_bank(split) if split is not None else None
     if robot is not None:
-        spec = robot if isinstance(robot, RobotSpec) else load_bank().robot(str(robot))
-        if spec.family != family:
-            raise ValueError(f"robot {spec.robot_id!r} is a {spec.family}; this env needs a {family}")
-        return RobotPool(name=f"robot:{spec.robot_id}", robots=(spec,), split=split)
+        spec = robot if isinstance(robot, RobotSpec) else (bank or load_bank()).robot(str(robot))
+        check_family(spec, family, task)
+        return RobotPool(name=f"robot:{spec.robot_id}", robots=(spec,), split=split, bank=bank)
     if split is None:
         raise ValueError("give a split (e.g. split='reacher-E') or a robot")
     manifest = load_split(split)
     if task not in manifest.tasks:
         raise ValueError(f"split {split!r} is for {', '.join(manifest.tasks)}, not {task}")
-    return RobotPool(name=pool, robots=manifest.robots(pool), split=split)
+    return RobotPool(name=pool, robots=manifest.robots(pool, bank), split=split, bank=bank)

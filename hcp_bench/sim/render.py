@@ -1,57 +1,240 @@
-"""Pictures of robots with PyBullet's offscreen (TinyRenderer) camera."""
+"""Pictures of robots and scenes with PyBullet's offscreen (TinyRenderer) camera.
+
+`render_robot` draws one robot in `DISPLAY_POSE` with a sphere on every joint of its chain:
+`ACTUATED_RGBA` for an actuated joint, `REMOVED_RGBA` for one its type removed (fixed at 0).
+`render_grid` puts one labelled tile per robot on a page with a legend. The markers are
+visual-only bodies (mass 0, no collision shape), so `add_marker` may also mark a goal in a
+simulated scene without changing its physics.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from hcp_bench.robots.hopper_geometry import standing_height
 from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.robots.types import HOPPER_JOINTS, MANIPULATOR_JOINTS, robot_type
 from hcp_bench.sim.bullet import pybullet
-from hcp_bench.sim.loading import connect, load_robot
+from hcp_bench.sim.loading import LoadedRobot, connect, load_robot
 
+Camera = tuple[tuple[float, float, float], float, float, float]
+"""(target, distance, yaw, pitch): PyBullet's `computeViewMatrixFromYawPitchRoll` in degrees."""
+
+DISPLAY_POSE: Mapping[str, float] = {
+    "j0": 0.5,
+    "j1": -0.5,
+    "j2": 0.6,
+    "j3": 1.3,
+    "j4": 0.8,
+    "j5": 1.0,
+    "j6": 1.0,
+    "thigh_joint": -0.3,
+    "leg_joint": 0.5,
+    "foot_joint": -0.2,
+}
+"""Joint angles (rad) the robot pictures show, per joint slot; the same for every type, so that
+two pictures differ only where the robots do. A removed joint stays at 0 (it is fixed there):
+a manipulator missing j2 shows its upper arm unrolled, for instance."""
+
+LINK_RGBA = (0.80, 0.80, 0.82, 1.0)
+TOOL_RGBA = (0.35, 0.35, 0.38, 1.0)
+ACTUATED_RGBA = (0.95, 0.45, 0.05, 1.0)
+"""Orange: a joint the robot actuates."""
+REMOVED_RGBA = (0.10, 0.35, 0.95, 1.0)
+"""Blue: a joint of the base arm that the robot's type removed (fixed at angle 0)."""
+MARKER_RADIUS = 0.075
+_TOOL_LINKS = ("l6", "gripper", "connector_plate", "finger_left", "finger_right", "peg", "poi")
+
+MANIPULATOR_CAMERA: Camera = ((0.4, 0.2, 0.35), 1.2, 40.0, -22.0)
 _HOPPER_HEIGHT = 1.6
+HOPPER_CAMERA: Camera = ((0.0, 0.0, _HOPPER_HEIGHT / 2), 2.6, 0.0, -5.0)
+FIELD_OF_VIEW = 50.0  # degrees, vertical
+LEGEND_HEIGHT = 70  # pixels below the tiles of `render_grid`
 
 
-def render_robot(spec: RobotSpec, tool: str = "gripper", width: int = 480, height: int = 360) -> np.ndarray:
-    """An RGB image (height x width x 3, uint8) of the robot at q = 0."""
-    client_id = connect()
-    try:
-        robot = load_robot(spec, client_id, tool)
-        if spec.family == "hopper":
-            pybullet.resetJointState(robot.body_id, 1, standing_height(spec), physicsClientId=client_id)
-            target, distance, yaw, pitch = (0.0, 0.0, _HOPPER_HEIGHT / 2), 2.6, 0.0, -5.0
-        else:
-            target, distance, yaw, pitch = (0.45, 0.1, 0.3), 1.5, 35.0, -25.0
-        view = pybullet.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
-        projection = pybullet.computeProjectionMatrixFOV(50.0, width / height, 0.05, 10.0)
-        _, _, rgba, _, _ = pybullet.getCameraImage(
-            width,
-            height,
-            view,
-            projection,
-            renderer=pybullet.ER_TINY_RENDERER,
-            physicsClientId=client_id,
-        )
-    finally:
-        pybullet.disconnect(client_id)
+def camera_image(client_id: int, camera: Camera, width: int, height: int) -> np.ndarray:
+    """An RGB image (height x width x 3, uint8) of the client's scene seen from `camera`."""
+    target, distance, yaw, pitch = camera
+    view = pybullet.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
+    projection = pybullet.computeProjectionMatrixFOV(FIELD_OF_VIEW, width / height, 0.05, 10.0)
+    _, _, rgba, _, _ = pybullet.getCameraImage(
+        width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER, physicsClientId=client_id
+    )
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
+def project(camera: Camera, width: int, height: int, point) -> tuple[float, float]:
+    """The pixel (column, row) at which `camera_image` shows the world point `point`."""
+    target, distance, yaw, pitch = camera
+    view = np.reshape(pybullet.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2), (4, 4)).T
+    projection = np.reshape(pybullet.computeProjectionMatrixFOV(FIELD_OF_VIEW, width / height, 0.05, 10.0), (4, 4)).T
+    clip = projection @ view @ np.r_[np.asarray(point, dtype=float), 1.0]
+    x, y = clip[:2] / clip[3]
+    return (x + 1.0) / 2.0 * width, (1.0 - y) / 2.0 * height
+
+
+def image_size(width: int, height: int) -> tuple[int, int]:
+    """`(width, height)` checked to be positive whole numbers of pixels."""
+    for name, value in (("width", width), ("height", height)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
+            raise ValueError(f"{name}: expected a positive whole number of pixels, got {value!r}")
+    return int(width), int(height)
+
+
+def add_marker(client_id: int, position, rgba: Sequence[float], radius: float) -> int:
+    """A visual-only sphere at `position`: mass 0 and no collision shape, so physics ignores it."""
+    visual = pybullet.createVisualShape(
+        pybullet.GEOM_SPHERE, radius=radius, rgbaColor=list(rgba), physicsClientId=client_id
+    )
+    return pybullet.createMultiBody(
+        baseMass=0.0,
+        baseCollisionShapeIndex=-1,
+        baseVisualShapeIndex=visual,
+        basePosition=list(position),
+        physicsClientId=client_id,
+    )
+
+
+def add_visual_boxes(client_id: int, boxes: Sequence[tuple[Sequence[float], Sequence[float]]], rgba) -> int:
+    """A visual-only body of boxes, each `(half extents, centre)` in world coordinates at the origin."""
+    visual = pybullet.createVisualShapeArray(
+        [pybullet.GEOM_BOX] * len(boxes),
+        halfExtents=[list(extents) for extents, _ in boxes],
+        visualFramePositions=[list(centre) for _, centre in boxes],
+        rgbaColors=[list(rgba)] * len(boxes),
+        physicsClientId=client_id,
+    )
+    return pybullet.createMultiBody(0.0, -1, visual, [0, 0, 0], physicsClientId=client_id)
+
+
+def move_body(client_id: int, body_id: int, position) -> None:
+    pybullet.resetBasePositionAndOrientation(body_id, list(position), [0, 0, 0, 1], physicsClientId=client_id)
+
+
+def chain_joints(robot: LoadedRobot) -> dict[str, bool]:
+    """The joints of the robot's chain (j0..j6, or the hopper's three) -> whether each is actuated."""
+    names = HOPPER_JOINTS if robot.spec.family == "hopper" else MANIPULATOR_JOINTS
+    return {name: name in robot.spec.actuated_joints for name in names if name in robot.joints}
+
+
+def joint_position(robot: LoadedRobot, name: str) -> np.ndarray:
+    """World position of joint `name` (the origin of its child link's frame)."""
+    state = pybullet.getLinkState(
+        robot.body_id, robot.joints[name], computeForwardKinematics=True, physicsClientId=robot.client_id
+    )
+    return np.array(state[4])
+
+
+def pose_robot(robot: LoadedRobot, pose: Mapping[str, float] = DISPLAY_POSE) -> None:
+    """Teleports the actuated joints to `pose` (0 for a joint it does not name)."""
+    robot.reset_joint_state([pose.get(name, 0.0) for name in robot.spec.actuated_joints])
+
+
+def render_robot(spec: RobotSpec, tool: str = "gripper", width: int = 480, height: int = 360) -> np.ndarray:
+    """An RGB image (height x width x 3, uint8) of the robot in `DISPLAY_POSE`, joints marked.
+
+    Links are grey (the tool darker); every joint of the chain carries a sphere, orange where
+    the robot actuates it and blue where its type removed it.
+    """
+    width, height = image_size(width, height)
+    client_id = connect()
+    try:
+        robot = load_robot(spec, client_id, tool)
+        for name, link in robot.links.items():
+            if not name.endswith("_rotor"):
+                rgba = TOOL_RGBA if name in _TOOL_LINKS else LINK_RGBA
+                pybullet.changeVisualShape(robot.body_id, link, rgbaColor=list(rgba), physicsClientId=client_id)
+        pybullet.changeVisualShape(robot.body_id, -1, rgbaColor=list(LINK_RGBA), physicsClientId=client_id)
+        pose_robot(robot)
+        if spec.family == "hopper":
+            pybullet.resetJointState(
+                robot.body_id, robot.joints["rootz"], standing_height(spec), physicsClientId=client_id
+            )
+            camera = HOPPER_CAMERA
+        else:
+            camera = MANIPULATOR_CAMERA
+        for name, actuated in chain_joints(robot).items():
+            rgba = ACTUATED_RGBA if actuated else REMOVED_RGBA
+            add_marker(client_id, joint_position(robot, name), rgba, MARKER_RADIUS)
+        image = camera_image(client_id, camera, width, height)
+    finally:
+        pybullet.disconnect(client_id)
+    return image
+
+
+def tile_label(spec: RobotSpec) -> tuple[str, str]:
+    """The two lines of a grid tile: `type X, N DOF` and the removed joints."""
+    kind = robot_type(spec.robot_type)
+    if kind.family == "hopper":
+        return f"hopper, {kind.dof} DOF", "planar, 3 root joints"
+    removed = [name for name in MANIPULATOR_JOINTS if name not in kind.actuated_joints]
+    details = "removed: " + ", ".join(removed) if removed else "no joint removed"
+    if kind.template_arguments.get("collapsed") == "true":
+        details += "; offsets collapsed"
+    if kind.template_arguments.get("arm") == "fetch_like":
+        details = "Fetch-like arm, no joint removed"
+    return f"type {kind.name}, {kind.dof} DOF", details
+
+
+def _font(size: int):
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1: one small bitmap font
+        return ImageFont.load_default()
+
+
 def render_grid(
-    specs: list[RobotSpec], labels: list[str], columns: int = 4, width: int = 320, height: int = 240
+    specs: Sequence[RobotSpec],
+    labels: Sequence[str] | None = None,
+    columns: int = 4,
+    width: int = 360,
+    height: int = 270,
 ) -> np.ndarray:
-    """One labelled tile per robot, `columns` tiles a row."""
+    """One labelled tile per robot (`render_robot`), `columns` tiles a row, with a legend below.
+
+    A tile's title is its entry of `labels` (default: `type X, N DOF`), with the removed joints
+    on a second line.
+    """
     from PIL import Image, ImageDraw
 
     rows = -(-len(specs) // columns)
-    canvas = Image.new("RGB", (columns * width, rows * height), "white")
-    for index, (spec, label) in enumerate(zip(specs, labels)):
+    canvas = Image.new("RGB", (columns * width, rows * height + LEGEND_HEIGHT), "white")
+    title_font, detail_font = _font(max(12, height // 12)), _font(max(10, height // 18))
+    for index, spec in enumerate(specs):
+        title, details = tile_label(spec)
+        if labels is not None:
+            title = labels[index]
         tile = Image.fromarray(render_robot(spec, width=width, height=height))
-        ImageDraw.Draw(tile).text((8, 8), label, fill=(0, 0, 0))
+        draw = ImageDraw.Draw(tile)
+        draw.text((10, 6), title, fill=(0, 0, 0), font=title_font)
+        draw.text((10, 10 + height // 12), details, fill=(70, 70, 70), font=detail_font)
+        draw.rectangle((0, 0, width - 1, height - 1), outline=(200, 200, 200))
         canvas.paste(tile, ((index % columns) * width, (index // columns) * height))
+    _draw_legend(ImageDraw.Draw(canvas), rows * height)
     return np.asarray(canvas)
+
+
+def _draw_legend(draw, top: int) -> None:
+    font, small = _font(20), _font(15)
+    y = top + 12
+    x = 14
+    for rgba, text in ((ACTUATED_RGBA, "actuated joint"), (REMOVED_RGBA, "removed joint (fixed at 0)")):
+        colour = tuple(int(255 * c) for c in rgba[:3])
+        draw.ellipse((x, y + 2, x + 18, y + 20), fill=colour)
+        draw.text((x + 26, y), text, fill=(0, 0, 0), font=font)
+        x += 36 + int(draw.textlength(text, font=font))
+    pose = ", ".join(f"{name} {DISPLAY_POSE[name]:g}" for name in MANIPULATOR_JOINTS)
+    draw.text(
+        (14, y + 30),
+        f"Every arm at the same joint angles (rad): {pose}; a removed joint stays at 0.",
+        fill=(70, 70, 70),
+        font=small,
+    )
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:

@@ -267,3 +267,31 @@ def test_a_joint_slowed_by_friction_stops_when_the_model_says(client, joint, arm
     steps = len(trace) - 2 + trace[-2] / (trace[-2] - trace[-1])
     assert steps * DT == pytest.approx(expected, rel=0.05)
     assert abs(trace[-1]) < 1e-3  # and it stays stopped
+
+
+@pytest.mark.parametrize("joint, on_rotor", [(6, True), (2, False)])
+def test_damping_of_50_never_diverges_wherever_its_motor_sits(client, joint, on_rotor):
+    """c dt / I above 2 on a joint whose motor is on its rotor (the wrist) or on itself (j2).
+
+    The other joints are free (no friction), so the damped joint's inertia is the articulated
+    one, 1 / (M^-1)_jj, plus its armature.
+    """
+    _zero_gravity(client)
+    dampings = [0.01] * 7
+    dampings[joint] = 50.0
+    spec = nominal_spec("I", damping=tuple(dampings))
+    robot = load_robot(spec, client)
+    assert robot.motor_on_rotor[joint] == on_rotor
+    inertia = 1.0 / np.linalg.inv(_mass_matrix(spec))[joint, joint]
+    assert 50.0 * DT / inertia > 2.0  # explicit damping would diverge
+    velocities = np.zeros(7)
+    velocities[joint] = 5.0
+    robot.reset_joint_state(np.zeros(7), velocities)
+    speeds = []
+    for _ in range(50):
+        robot.step()
+        speeds.append(robot.joint_state()[1])
+    speeds = np.array(speeds)
+    assert np.all(np.isfinite(speeds))
+    assert np.abs(speeds).max() < 5.0  # the momentum spreads over the arm; nothing grows
+    assert abs(speeds[-1, joint]) < 0.05 * np.abs(speeds[-1]).max() + 1e-3  # the damped joint stopped

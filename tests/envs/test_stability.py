@@ -13,7 +13,7 @@ from hcp_bench.robots.hopper_geometry import standing_height
 from hcp_bench.sim import SimulationSettings, connect, load_robot
 from hcp_bench.sim.bullet import pybullet
 
-SPEED_BOUND = 80.0  # rad/s; the fastest joint over 1000 robots per family was 60.7 (docs/envs.md)
+SPEED_BOUND = 80.0  # rad/s; the fastest joint over 1000 robots per family was 55.7 (docs/envs.md)
 STEPS = 200
 
 

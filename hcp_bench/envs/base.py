@@ -164,6 +164,8 @@ class RobotEnv(gymnasium.Env):
         """The scene as an RGB array (height x width x 3, uint8) in `render_mode="rgb_array"`."""
         if self.render_mode != "rgb_array":
             return None
+        if self.client_id is None:
+            raise RuntimeError("the env is closed; make a new one")
         self._place_render_markers()
         return camera_image(self.client_id, self._camera(), self.render_width, self.render_height)
 

@@ -164,7 +164,7 @@ def test_a_dropped_env_disconnects_its_client():
 
 
 def test_close_is_idempotent_and_a_closed_env_says_so():
-    env = gymnasium.make("hcp_bench/Hopper-v0").unwrapped
+    env = gymnasium.make("hcp_bench/Hopper-v0", render_mode="rgb_array").unwrapped
     env.reset(seed=0)
     client_id = env.client_id
     env.close()
@@ -174,6 +174,8 @@ def test_close_is_idempotent_and_a_closed_env_says_so():
         env.step(np.zeros(3, dtype=np.float32))
     with pytest.raises(RuntimeError, match="closed"):
         env.reset(seed=0)
+    with pytest.raises(RuntimeError, match="closed"):
+        env.render()
 
 
 def test_zero_action_return_shows_what_doing_nothing_earns():

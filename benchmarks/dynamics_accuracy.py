@@ -17,7 +17,7 @@ import argparse
 import numpy as np
 
 from hcp_bench.robots.bank import load_bank
-from hcp_bench.sim import SimulationSettings
+from hcp_bench.sim import PhysicsSettings
 from hcp_bench.sim.fidelity import acceleration_errors, summary, without_friction
 
 TYPES = ("A", "E", "I", "J", "fetch_like", "hopper")
@@ -27,11 +27,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", type=int, default=6, help="test robots per type")
     parser.add_argument("--states", type=int, default=5, help="random states per robot")
-    defaults = SimulationSettings()
+    defaults = PhysicsSettings()
     parser.add_argument("--solver-iterations", type=int, default=defaults.solver_iterations)
     parser.add_argument("--joint-constraint-iterations", type=int, default=defaults.joint_constraint_iterations)
     args = parser.parse_args()
-    settings = SimulationSettings(
+    settings = PhysicsSettings(
         solver_iterations=args.solver_iterations, joint_constraint_iterations=args.joint_constraint_iterations
     )
     bank = load_bank()

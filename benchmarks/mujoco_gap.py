@@ -40,11 +40,11 @@ import pinocchio
 
 from hcp_bench.robots.bank import load_bank
 from hcp_bench.robots.export import mjcf
-from hcp_bench.sim import SimulationSettings, connect, load_robot, pinocchio_model
+from hcp_bench.sim import PhysicsSettings, connect, load_robot, pinocchio_model
 from hcp_bench.sim.bullet import pybullet
 
 TYPES = ("A", "E", "I", "J", "fetch_like")
-DT = SimulationSettings().time_step
+DT = PhysicsSettings().time_step
 MUJOCO_EXPLICIT = "MuJoCo Euler, explicit damping"
 MUJOCO_STIFF = "MuJoCo Euler, solreffriction 2 dt"
 MUJOCO_IMPLICIT = "MuJoCo implicitfast (as written)"

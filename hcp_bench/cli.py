@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from hcp_bench.robots.export import EXPORT_FORMATS
@@ -15,7 +17,21 @@ GRID_TYPES = ("A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "fetch_like", "h
 
 
 class UserError(Exception):
-    """A mistake in the command's input: reported in one line, exit status 2."""
+    """A mistake in the command's input: reported in one line, exit status 2.
+
+    Only errors about what the user gave are turned into one: any other exception is a bug
+    and keeps its traceback.
+    """
+
+
+@contextmanager
+def reading_user_input() -> Iterator[None]:
+    """Turns the ValueError or FileNotFoundError of a library call that checks the user's input
+    (a spec file, a split or robot name, a count) into a UserError with the same message."""
+    try:
+        yield
+    except (ValueError, FileNotFoundError) as error:
+        raise UserError(str(error)) from error
 
 
 def _robots_sample(args: argparse.Namespace) -> None:
@@ -24,7 +40,9 @@ def _robots_sample(args: argparse.Namespace) -> None:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    for spec in sample_robots(args.type, args.count, args.seed):
+    with reading_user_input():
+        specs = sample_robots(args.type, args.count, args.seed)
+    for spec in specs:
         suffix, text = export_robot(spec, args.format, args.tool)
         (out / f"{spec.robot_id}{suffix}").write_text(text)
         (out / f"{spec.robot_id}.json").write_text(json.dumps(spec.to_dict(), indent=2) + "\n")
@@ -39,10 +57,12 @@ def _robots_encode(args: argparse.Namespace) -> None:
     if not path.is_file():
         raise UserError(f"no such file: {path}")
     if path.suffix == ".json":
-        spec = RobotSpec.from_dict(json.loads(path.read_text()))
+        with reading_user_input():
+            spec = RobotSpec.from_dict(json.loads(path.read_text()))
         vector = encode(spec, args.kind, tool=args.tool)
     elif args.kind in ("kinematic", "kinematic_world"):
-        vector = kinematic_encoding(path, variant=args.kind, ee_link=args.ee_link)
+        with reading_user_input():  # a URDF that is not a serial chain, an unknown --ee-link
+            vector = kinematic_encoding(path, variant=args.kind, ee_link=args.ee_link)
     else:
         raise UserError(f"--kind {args.kind} needs a robot spec (.json); a URDF only gives kinematic encodings")
     print(json.dumps({"kind": args.kind, "dim": len(vector), "vector": [float(v) for v in vector]}))
@@ -77,7 +97,8 @@ def _splits_list(args: argparse.Namespace) -> None:
 def _splits_show(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import load_split, split_sha256
 
-    split = load_split(args.name)
+    with reading_user_input():
+        split = load_split(args.name)
     data = split.to_dict()
     data["sha256"] = split_sha256(args.name)
     data["pool_sizes"] = {pool: len(split.robots(pool)) for pool in split.pools}
@@ -102,7 +123,8 @@ def _bank_verify(args: argparse.Namespace) -> None:
     from hcp_bench.robots.bank import load_bank
     from hcp_bench.robots.splits import list_splits, load_split
 
-    bank = load_bank()
+    with reading_user_input():  # a bank file that was modified
+        bank = load_bank()
     for name in list_splits():
         for pool in load_split(name).pools:
             load_split(name).robots(pool, bank)
@@ -173,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.run(args)
-    except (UserError, ValueError, FileNotFoundError) as error:
+    except UserError as error:
         print(f"hcp-bench: error: {error}", file=sys.stderr)
         return 2
     return 0

@@ -7,7 +7,7 @@ from hcp_bench.robots.bank import load_bank
 from hcp_bench.robots.ranges import MANIPULATOR_NOMINAL_LENGTHS
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import robot_type
-from hcp_bench.sim import SimulationSettings, connect
+from hcp_bench.sim import PhysicsSettings, connect
 
 
 @pytest.fixture(scope="session")
@@ -17,7 +17,7 @@ def bank():
 
 @pytest.fixture
 def client():
-    client_id = connect(SimulationSettings())
+    client_id = connect(PhysicsSettings())
     yield client_id
     pybullet.disconnect(client_id)
 

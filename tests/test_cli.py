@@ -105,3 +105,20 @@ def test_bad_spec_file_is_a_user_error(tmp_path):
         [sys.executable, "-m", "hcp_bench", "robots", "encode", str(bad)], capture_output=True, text=True
     )
     assert result.returncode == 2 and "missing fields" in result.stderr
+
+
+def test_a_library_error_keeps_its_traceback(tmp_path, monkeypatch):
+    """Only errors about the user's input are one line; a ValueError from a bug propagates."""
+    from hcp_bench.robots import export
+
+    def broken(*args, **kwargs):
+        raise ValueError("a bug in the library")
+
+    monkeypatch.setattr(export, "export_robot", broken)
+    with pytest.raises(ValueError, match="a bug in the library"):
+        main(["robots", "sample", "--type", "E", "--out", str(tmp_path)])
+
+
+def test_a_bad_count_is_a_user_error(tmp_path, capsys):
+    assert main(["robots", "sample", "--type", "E", "--count", "-1", "--out", str(tmp_path)]) == 2
+    assert "count" in capsys.readouterr().err

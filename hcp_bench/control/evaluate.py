@@ -5,17 +5,11 @@ from __future__ import annotations
 import argparse
 from collections.abc import Iterator
 
-import gymnasium
-
 from hcp_bench.control.oracle import OracleController
+from hcp_bench.envs.tasks import get_task, manipulator_tasks
 from hcp_bench.robots.bank import load_bank
 
 HUNDRED = 100
-TASK_ENVS = {
-    "reacher": ("hcp_bench/Reacher-v0", {}),
-    "peg-fixed": ("hcp_bench/PegInsertion-v0", {"hole": "fixed"}),
-    "peg-random": ("hcp_bench/PegInsertion-v0", {"hole": "random"}),
-}
 
 
 def oracle_success(task: str, robot_type: str, robots: int = 100, group: str = "test") -> float:
@@ -31,10 +25,9 @@ def oracle_solved(task: str, specs: list) -> int:
 
 def oracle_outcomes(task: str, specs: list) -> Iterator[bool]:
     """Whether the oracle solves each of `specs`, one episode each (episode k seeded with k)."""
-    import hcp_bench  # noqa: F401  (registers the ids)
-
-    env_id, kwargs = TASK_ENVS[task]
-    env = gymnasium.make(env_id, robot=specs[0], mode="eval", **kwargs)
+    if task not in manipulator_tasks():
+        raise ValueError(f"task: the oracle controls {list(manipulator_tasks())}, not {task!r}")
+    env = get_task(task).make(robot=specs[0], mode="eval")
     oracle = OracleController(env)
     try:
         for seed, spec in enumerate(specs):
@@ -49,7 +42,7 @@ def oracle_outcomes(task: str, specs: list) -> Iterator[bool]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--task", choices=list(TASK_ENVS), default="reacher")
+    parser.add_argument("--task", choices=list(manipulator_tasks()), default="reacher")
     parser.add_argument("--types", default="A,B,C,D,E,F,G,H,I,J,fetch_like")
     parser.add_argument("--robots", type=int, default=100)
     args = parser.parse_args()

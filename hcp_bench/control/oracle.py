@@ -45,7 +45,7 @@ import numpy as np
 
 from hcp_bench.envs.goal_env import GoalEnv
 
-POSITION_GAIN = 300.0  # 1/s^2 per joint: 17 rad/s of bandwidth, inside 50 Hz control
+POSITION_GAIN = 300.0  # 1/s^2 per joint: 17 rad/s of bandwidth, well inside the 50 Hz control rate
 VELOCITY_GAIN = 2.0 * np.sqrt(POSITION_GAIN)
 FRICTION_WIDTH = 0.002  # rad of joint error over which the friction feed-forward turns on
 TRANSIT_HEIGHT = 0.06  # m above the table top, at least, for moving across it
@@ -64,7 +64,7 @@ INSERTION_LEAD = 0.02  # m below the peg on the hole's axis: where the oracle ai
 ARM_CLEARANCE = 0.10
 BRANCH_TOLERANCE = 0.002  # m
 FAST_JOINT = 2.0  # rad/s: a joint that damping keeps slower than this gets less of the motion
-STALL_STEPS = 10  # control steps (0.2 s) over which `poi` must move STALL_DISTANCE
+STALL_TIME = 0.2  # s over which `poi` must move STALL_DISTANCE (in control steps: `stall_steps`)
 STALL_DISTANCE = 0.003  # m
 STALL_MOTION = 0.01  # rad a saturated joint must turn in that time
 STALL_ERROR = 0.02  # rad from its target
@@ -104,7 +104,9 @@ class OracleController:
         self._mobility = np.zeros(0)
         """How much of the IK's motion each joint gets, unless it is locked."""
         self._recent: list[tuple[np.ndarray, np.ndarray]] = []
-        """(q, poi position) of the last STALL_STEPS control steps."""
+        """(q, poi position) of the last `stall_steps` control steps."""
+        self.stall_steps = max(2, round(STALL_TIME / self.env.physics.control_period))
+        """Control steps in STALL_TIME, from the env's control period."""
         self.waypoints: list[Waypoint] = []
         """The plan's waypoints still ahead."""
 
@@ -229,13 +231,13 @@ class OracleController:
     def _stuck(self, q: np.ndarray, position: np.ndarray, target: np.ndarray, torque: np.ndarray) -> bool:
         """Whether joints have got stuck short of their targets (it locks them).
 
-        Stuck: in the last STALL_STEPS `poi` has moved less than STALL_DISTANCE, short of its
+        Stuck: in the last `stall_steps` (STALL_TIME) `poi` has moved less than STALL_DISTANCE, short of its
         waypoint, and a joint that pushes with its whole torque limit towards a target
         STALL_ERROR away has turned less than STALL_MOTION (friction, a load it cannot lift,
         or a contact holds it).
         """
-        self._recent = [*self._recent[-(STALL_STEPS - 1) :], (q, position)]
-        if len(self._recent) < STALL_STEPS or _reached(position, self.waypoints[0]):
+        self._recent = [*self._recent[-(self.stall_steps - 1) :], (q, position)]
+        if len(self._recent) < self.stall_steps or _reached(position, self.waypoints[0]):
             return False
         q_before, position_before = self._recent[0]
         if np.linalg.norm(position - position_before) > STALL_DISTANCE:

@@ -12,7 +12,7 @@ _CLASSES = {
     "ReacherEnv": "hcp_bench.envs.reacher",
     "PegInsertionEnv": "hcp_bench.envs.peg_insertion",
     "HopperEnv": "hcp_bench.envs.hopper",
-    "PhysicsSettings": "hcp_bench.envs.base",
+    "PhysicsSettings": "hcp_bench.sim.settings",
 }
 
 

@@ -9,7 +9,6 @@ is dropped without `close()` disconnects its client when it is garbage-collected
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass
 from typing import Any
 
 import gymnasium
@@ -19,23 +18,9 @@ from gymnasium.error import ResetNeeded
 from hcp_bench.envs.robot_pool import RobotPool, check_family, make_pool
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
-from hcp_bench.sim.loading import LoadedRobot, SimulationSettings, connect, load_robot
+from hcp_bench.sim.loading import LoadedRobot, connect, load_robot
 from hcp_bench.sim.render import Camera, camera_image, image_size
-
-
-@dataclass(frozen=True, kw_only=True)
-class PhysicsSettings:
-    """How often the policy acts and how finely PyBullet integrates in between."""
-
-    time_step: float = 0.002
-    """Seconds per simulation step."""
-    substeps: int = 10
-    """Simulation steps per env step (10 x 2 ms: 50 Hz control)."""
-
-    @property
-    def control_period(self) -> float:
-        return self.time_step * self.substeps
-
+from hcp_bench.sim.settings import PhysicsSettings
 
 RENDER_WIDTH = 320
 """Default width (pixels) of the frames `render()` returns."""
@@ -74,7 +59,7 @@ class RobotEnv(gymnasium.Env):
         self.render_width, self.render_height = image_size(width, height)
         self.physics = physics or self.default_physics
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.physics.control_period)}
-        self.client_id = connect(SimulationSettings(time_step=self.physics.time_step))
+        self.client_id = connect(self.physics)
         self._disconnect = weakref.finalize(self, _disconnect, self.client_id)
         """Disconnects the client once: at `close()`, or when the env is garbage-collected."""
         self.robot: LoadedRobot | None = None

@@ -17,11 +17,12 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from hcp_bench.envs.base import RENDER_HEIGHT, RENDER_WIDTH, PhysicsSettings, RobotEnv
-from hcp_bench.envs.robot_model import RobotModel
+from hcp_bench.envs.base import RENDER_HEIGHT, RENDER_WIDTH, RobotEnv
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import MAX_JOINTS
 from hcp_bench.sim.render import add_marker, move_body
+from hcp_bench.sim.robot_model import RobotModel
+from hcp_bench.sim.settings import PhysicsSettings
 
 SUCCESS_DISTANCE = 0.02
 ACTION_PENALTY = 0.1

@@ -21,11 +21,12 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from hcp_bench.envs.base import PhysicsSettings, RobotEnv
+from hcp_bench.envs.base import RobotEnv
 from hcp_bench.envs.registration import HOPPER_EPISODE_STEPS
 from hcp_bench.robots.hopper_geometry import ROOT_JOINTS, standing_height
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
+from hcp_bench.sim.settings import PhysicsSettings
 
 HEALTHY_HEIGHT = 0.7
 HEALTHY_PITCH = 0.2

@@ -12,9 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from hcp_bench.envs.goal_env import GoalEnv
-from hcp_bench.envs.robot_model import RobotModel
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.render import Camera, add_visual_boxes, move_body
+from hcp_bench.sim.robot_model import RobotModel
 
 TABLE_CENTRE = np.array([0.6, 0.0])
 TABLE_TOP = 0.05

@@ -29,7 +29,7 @@ from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import render_urdf
 
 TIME_STEP = 0.002
-"""Seconds per MuJoCo step in the MJCF (the 2 ms of `hcp_bench.sim.SimulationSettings`)."""
+"""Seconds per MuJoCo step in the MJCF (the 2 ms of `hcp_bench.sim.PhysicsSettings`)."""
 GRAVITY = -9.81
 
 

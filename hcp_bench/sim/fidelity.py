@@ -21,8 +21,9 @@ import pinocchio
 from hcp_bench.robots.hopper_geometry import ROOT_JOINTS, standing_height
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
-from hcp_bench.sim.loading import SimulationSettings, connect, load_robot
+from hcp_bench.sim.loading import connect, load_robot
 from hcp_bench.sim.model import pinocchio_model
+from hcp_bench.sim.settings import PhysicsSettings
 
 MAX_START_ANGLE = 0.3
 """rad: the largest |q| of a sample's start."""
@@ -80,10 +81,10 @@ def acceleration_errors(
     *,
     states: int = 5,
     seed: int = 0,
-    settings: SimulationSettings | None = None,
+    settings: PhysicsSettings | None = None,
 ) -> np.ndarray:
     """Relative errors `|qdd_pybullet - qdd_model| / |qdd_model|` (vector norms), one per kept sample."""
-    settings = settings or SimulationSettings()
+    settings = settings or PhysicsSettings()
     rng = np.random.default_rng(seed)
     errors = []
     for spec in specs:

@@ -37,33 +37,21 @@ from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO, render_urdf, write_urdf
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.model import mass_matrix, pinocchio_model
+from hcp_bench.sim.settings import PhysicsSettings
 
 GRAVITY = -9.81
 
 
-@dataclass(frozen=True)
-class SimulationSettings:
-    """How a PyBullet client integrates."""
-
-    time_step: float = 0.002
-    """Seconds per `stepSimulation`."""
-    solver_iterations: int = 30
-    """PyBullet's `numSolverIterations`: sweeps over all constraints, contacts included."""
-    joint_constraint_iterations: int = 4
-    """PyBullet's `numNonContactInnerIterations`: sweeps over the joint constraints (friction
-    motors, armature gears, limits) within each of those. The gears need many sweeps to hand
-    momentum between light links and heavy rotors; contacts do not, so they get fewer
-    (`docs/decisions.md#friction-motor`)."""
-
-
-def connect(settings: SimulationSettings = SimulationSettings()) -> int:
-    """A new DIRECT PyBullet client with gravity and the time step of `settings`."""
+def connect(settings: PhysicsSettings | None = None) -> int:
+    """A new DIRECT PyBullet client with gravity and the integration of `settings`."""
     client_id = pybullet.connect(pybullet.DIRECT)
     configure(client_id, settings)
     return client_id
 
 
-def configure(client_id: int, settings: SimulationSettings = SimulationSettings()) -> None:
+def configure(client_id: int, settings: PhysicsSettings | None = None) -> None:
+    """Gravity, time step and solver sweeps of `settings` (default `PhysicsSettings()`)."""
+    settings = settings or PhysicsSettings()
     pybullet.setGravity(0, 0, GRAVITY, physicsClientId=client_id)
     pybullet.setTimeStep(settings.time_step, physicsClientId=client_id)
     pybullet.setPhysicsEngineParameter(

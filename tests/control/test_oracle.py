@@ -9,7 +9,7 @@ import pytest
 import hcp_bench  # noqa: F401
 from hcp_bench.control import OracleController
 from hcp_bench.control.evaluate import oracle_success
-from hcp_bench.control.oracle import ALIGNED, STALL_STEPS, TRANSIT_REACHED
+from hcp_bench.control.oracle import ALIGNED, TRANSIT_REACHED
 from tests.conftest import nominal_spec
 
 
@@ -75,9 +75,9 @@ def test_a_saturated_joint_that_does_not_turn_while_poi_stalls_gets_locked():
     target = q + np.r_[0.0, 0.5, np.zeros(len(q) - 2)]  # joint 1 far from its target
     torque = np.zeros(len(q))
     torque[1] = env.robot.torque_limits[1]  # pushing towards it with all it has
-    moving = [oracle._stuck(q, position + [0.01 * k, 0.0, 0.0], target, torque) for k in range(STALL_STEPS + 2)]
+    moving = [oracle._stuck(q, position + [0.01 * k, 0.0, 0.0], target, torque) for k in range(oracle.stall_steps + 2)]
     assert not any(moving) and not oracle.locked.any()  # poi moves: nothing is stuck
-    still = [oracle._stuck(q, position, target, torque) for _ in range(STALL_STEPS)]
+    still = [oracle._stuck(q, position, target, torque) for _ in range(oracle.stall_steps)]
     assert still[-1] and oracle.locked.tolist() == [i == 1 for i in range(len(q))]
 
 
@@ -135,3 +135,13 @@ def test_the_control_law_cancels_each_joints_damping():
         qd = np.linspace(-1.0, 1.0, 7)
         torques[damping] = oracle._torque(env.robot_model(), q, qd, q)
     np.testing.assert_allclose(torques[20.0] - torques[0.5], 19.5 * np.linspace(-1.0, 1.0, 7), atol=1e-9)
+
+
+def test_stall_time_is_read_from_the_env_control_period():
+    from hcp_bench.sim import PhysicsSettings
+
+    for substeps, steps in ((10, 10), (5, 20)):  # 50 Hz and 100 Hz: 0.2 s either way
+        physics = PhysicsSettings(substeps=substeps)
+        env = gymnasium.make("hcp_bench/Reacher-v0", robot=nominal_spec("I"), physics=physics)
+        assert OracleController(env).stall_steps == steps
+        env.close()

@@ -12,11 +12,11 @@ from gymnasium.error import ResetNeeded
 import hcp_bench  # noqa: F401  (registers the ids)
 from hcp_bench.envs import goal_env
 from hcp_bench.envs.hopper import zero_action_return
-from hcp_bench.envs.robot_model import RobotModel
 from hcp_bench.envs.robot_pool import RobotPool, make_pool
 from hcp_bench.robots.bank import RobotBank, load_bank
 from hcp_bench.robots.splits import load_split
 from hcp_bench.sim.bullet import pybullet
+from hcp_bench.sim.robot_model import RobotModel
 
 ENVS = [  # (env id, keyword arguments, a robot of another family, what the env needs)
     ("hcp_bench/Reacher-v0", {}, "hopper-test-0001", "the reacher env needs a manipulator"),

@@ -10,7 +10,7 @@ import pytest
 
 from hcp_bench.robots.bank import load_bank
 from hcp_bench.robots.hopper_geometry import standing_height
-from hcp_bench.sim import SimulationSettings, connect, load_robot
+from hcp_bench.sim import PhysicsSettings, connect, load_robot
 from hcp_bench.sim.bullet import pybullet
 
 SPEED_BOUND = 80.0  # rad/s; the fastest joint over 1000 robots per family was 55.7 (docs/envs.md)
@@ -29,7 +29,7 @@ def _robots(count):
 
 
 def _max_speed(spec, substeps, rng):
-    client = connect(SimulationSettings(time_step=0.002))
+    client = connect(PhysicsSettings(time_step=0.002))
     try:
         robot = load_robot(spec, client, "peg")
         if spec.family == "hopper":  # on a floor, from standing

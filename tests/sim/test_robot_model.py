@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hcp_bench.envs.robot_model import RobotModel
+from hcp_bench.sim.robot_model import RobotModel
 from tests.conftest import nominal_spec
 
 UP = np.array([0.0, 0.0, 1.0])

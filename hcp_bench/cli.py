@@ -87,6 +87,16 @@ def _robots_show(args: argparse.Namespace) -> None:
     print(save_png(image, args.out))
 
 
+def _algos_list(args: argparse.Namespace) -> None:
+    from hcp_bench.algorithms import algorithm_table
+
+    rows = algorithm_table()
+    width = max((len(row["name"]) for row in rows), default=4)
+    for row in rows:
+        origin = f"{row['distribution']} {row['version']}"
+        print(f"{row['name']:{width}s}  {origin:24s} {row['conditions_on']}")
+
+
 def _splits_list(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import list_splits, load_split
 
@@ -188,6 +198,13 @@ def build_parser() -> argparse.ArgumentParser:
     generate.add_argument("--force", action="store_true", help="overwrite an existing bank")
     generate.set_defaults(run=_bank_generate)
     bank.add_parser("verify", help="check the bank's hash and that every split resolves").set_defaults(run=_bank_verify)
+
+    algos = commands.add_parser("algos", help="the registered algorithms (entry points)").add_subparsers(
+        dest="action", required=True
+    )
+    algos.add_parser("list", help="name, distribution, version and what each conditions on").set_defaults(
+        run=_algos_list
+    )
     return parser
 
 

@@ -1,0 +1,20 @@
+"""The algorithm protocol and the registry of plug-ins (`hcp_bench.algorithms` entry points).
+
+Nothing here imports torch or PyBullet: checkpoints import torch when they are written or read.
+"""
+
+from hcp_bench.algorithms.protocol import ADAPT_MODES, Agent, Algorithm, Budget, NoConfig, Progress
+from hcp_bench.algorithms.registry import GROUP, algorithm_table, get_algorithm, registrations
+
+__all__ = [
+    "ADAPT_MODES",
+    "GROUP",
+    "Agent",
+    "Algorithm",
+    "Budget",
+    "NoConfig",
+    "Progress",
+    "algorithm_table",
+    "get_algorithm",
+    "registrations",
+]

@@ -1,0 +1,51 @@
+"""Checkpoint files: one `torch.save` dict per algorithm, read back with `weights_only=True`.
+
+A checkpoint names its algorithm, so that loading one algorithm's file as another's fails with
+a clear error instead of a shape mismatch deep in a network. The write is atomic (a temporary
+file renamed into place), so an interrupted save leaves the previous checkpoint intact.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+FORMAT = 1
+"""Version of the checkpoint layout."""
+
+
+def write_checkpoint(
+    path: str | Path, algorithm: str, config: dict[str, Any], seed: int, state: dict[str, Any]
+) -> Path:
+    """Writes `algorithm`'s checkpoint to `path` (atomically) and returns the path."""
+    import torch
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {"format": FORMAT, "algorithm": algorithm, "config": config, "seed": seed, "state": state}
+    handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
+    os.close(handle)
+    try:
+        torch.save(payload, temporary)
+        os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+    return path
+
+
+def read_checkpoint(path: str | Path, algorithm: str) -> dict[str, Any]:
+    """The checkpoint at `path`, which must be `algorithm`'s."""
+    import torch
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    payload = torch.load(path, map_location="cpu", weights_only=True)
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise ValueError(f"{path} is not an hcp-bench checkpoint (format {FORMAT})")
+    if payload["algorithm"] != algorithm:
+        raise ValueError(f"{path} is a checkpoint of {payload['algorithm']!r}, not of {algorithm!r}")
+    return payload

@@ -1,0 +1,151 @@
+"""What an algorithm is to hcp-bench: small enough to implement in one file.
+
+An algorithm is built from a config (a frozen dataclass) and an env factory, trains within a
+budget, and gives the evaluator an `Agent`, which only needs `act(observation) -> action`.
+It depends on the env contract only (Gymnasium spaces; for the manipulators a Dict
+observation with `observation`, `achieved_goal`, `desired_goal` and, when the algorithm asks
+for one, `hardware`), never on PyBullet.
+
+    class MyAlgorithm(Algorithm):
+        name = "my-algo"
+        conditions_on = "the HCP-E kinematic vector"
+        hardware = "kinematic"            # what HardwareObservation adds to its observations
+        Config = MyConfig                 # @dataclass(frozen=True, kw_only=True)
+        presets = {"smoke": MyConfig(...), "cpu": MyConfig(...), "paper": MyConfig(...)}
+
+        def train(self, budget, callback=None): ...
+        def act(self, observation): ...
+        def state_dict(self): ...         # what save() stores and load() restores
+        def load_state_dict(self, state): ...
+
+Registered under the entry-point group `hcp_bench.algorithms` (see `registry`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, Protocol
+
+import gymnasium
+import numpy as np
+
+EnvFactory = Callable[[int], gymnasium.Env]
+"""Makes the training env of worker `index` (0, 1, ...): already wrapped as the algorithm asks."""
+
+ADAPT_MODES = ("embedding", "all")
+
+
+class Agent(Protocol):
+    """What the evaluator and the leaderboard need: a deterministic action for an observation."""
+
+    def act(self, observation: Any) -> np.ndarray: ...
+
+
+@dataclass(frozen=True, kw_only=True)
+class Budget:
+    """How long `train` may run: episodes or environment steps (exactly one)."""
+
+    episodes: int | None = None
+    steps: int | None = None
+
+    def __post_init__(self) -> None:
+        if (self.episodes is None) == (self.steps is None):
+            raise ValueError("budget: give episodes or steps (exactly one)")
+        value = self.episodes if self.episodes is not None else self.steps
+        if not isinstance(value, int) or value < 0:
+            raise ValueError(f"budget: expected a count >= 0, got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Progress:
+    """What `train` reports to its callback after each episode (or rollout)."""
+
+    episodes: int
+    steps: int
+    metrics: Mapping[str, float] = dataclasses.field(default_factory=dict)
+
+
+Callback = Callable[[Progress], bool | None]
+"""Called with the progress; returning True stops training early."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class NoConfig:
+    """The config of an algorithm that has nothing to configure."""
+
+
+class Algorithm(ABC):
+    """An algorithm hcp-bench can train, save, load, evaluate and, if it learns embeddings, adapt."""
+
+    name: ClassVar[str]
+    """The registered name (`hcp-bench run --algo NAME`)."""
+    conditions_on: ClassVar[str]
+    """One line: what the policy is given about the robot (shown by `hcp-bench algos list`)."""
+    hardware: ClassVar[str | None] = None
+    """The `HardwareObservation` kind its observations need, or None for none."""
+    Config: ClassVar[type] = NoConfig
+    presets: ClassVar[Mapping[str, Any]] = {}
+    """Named configs: `paper` (the reference's settings), `cpu` (for two cores), `smoke` (seconds)."""
+
+    def __init__(self, config: Any, env_factory: EnvFactory, *, seed: int = 0, device: str = "cpu") -> None:
+        if not isinstance(config, self.Config):
+            raise TypeError(f"{self.name}: config must be a {self.Config.__name__}, got {type(config).__name__}")
+        self.config = config
+        self.env_factory = env_factory
+        self.seed = seed
+        self.device = device
+
+    @classmethod
+    def preset(cls, name: str) -> Any:
+        """The config called `name`; a ValueError listing the presets otherwise."""
+        if name not in cls.presets:
+            raise ValueError(f"{cls.name}: no preset {name!r}; presets: {sorted(cls.presets)}")
+        return cls.presets[name]
+
+    # -- learning ---------------------------------------------------------------------------
+    @abstractmethod
+    def train(self, budget: Budget, callback: Callback | None = None) -> None:
+        """Trains for `budget` more episodes or steps (continuing from where it stopped)."""
+
+    @abstractmethod
+    def act(self, observation: Any) -> np.ndarray:
+        """The deterministic action for `observation` (what evaluation uses)."""
+
+    def agent(self, env: gymnasium.Env) -> Agent:
+        """What acts in `env` during evaluation: the algorithm itself, unless it needs the env
+        (the oracle reads the simulator)."""
+        return self
+
+    def adapt(self, robots: Sequence[Any], episodes: int, mode: str = "embedding") -> None:
+        """Fits the algorithm to new robots (learned embeddings only): a fresh embedding per
+        robot, with the networks frozen (`mode="embedding"`) or everything trained (`"all"`)."""
+        raise NotImplementedError(f"{self.name} learns no embedding; only embedding algorithms adapt")
+
+    # -- checkpoints ------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        """Everything `load` needs to resume (networks, optimisers, replay, counters)."""
+        return {}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if state:
+            raise ValueError(f"{self.name}: unexpected state {sorted(state)}")
+
+    def save(self, path: str | Path) -> Path:
+        """Writes a checkpoint (algorithm name, config, state) with `torch.save`, atomically."""
+        from hcp_bench.algorithms.checkpoint import write_checkpoint
+
+        return write_checkpoint(path, self.name, dataclasses.asdict(self.config), self.seed, self.state_dict())
+
+    @classmethod
+    def load(cls, path: str | Path, env_factory: EnvFactory, *, device: str = "cpu") -> Algorithm:
+        """The algorithm saved at `path`; refuses a checkpoint of another algorithm."""
+        from hcp_bench.algorithms.checkpoint import read_checkpoint
+
+        checkpoint = read_checkpoint(path, cls.name)
+        algorithm = cls(cls.Config(**checkpoint["config"]), env_factory, seed=checkpoint["seed"], device=device)
+        algorithm.load_state_dict(checkpoint["state"])
+        return algorithm

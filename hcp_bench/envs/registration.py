@@ -18,9 +18,32 @@ ENV_IDS = {
     "hcp_bench/PegInsertion-v0": ("hcp_bench.envs.peg_insertion:PegInsertionEnv", EPISODE_STEPS),
     "hcp_bench/Hopper-v0": ("hcp_bench.envs.hopper:HopperEnv", HOPPER_EPISODE_STEPS),
 }
+GOAL_ENV_IDS = ("hcp_bench/Reacher-v0", "hcp_bench/PegInsertion-v0")
+"""The tasks with `compute_reward`; `gymnasium.make` wraps them in `ForwardComputeReward`."""
+
+
+class ForwardComputeReward(gymnasium.Wrapper, gymnasium.utils.RecordConstructorArgs):
+    """Offers the goal env's `compute_reward` on the outermost wrapper of `gymnasium.make`.
+
+    Gymnasium >= 1.0 wrappers no longer forward attributes, so the `PassiveEnvChecker`,
+    `OrderEnforcing` and `TimeLimit` that `gymnasium.make` adds hide the method from code that
+    calls `env.compute_reward` (Stable-Baselines3's `check_env`, for one). Registered as an
+    additional wrapper, which `gymnasium.make` applies outside its own.
+    """
+
+    def __init__(self, env: gymnasium.Env) -> None:
+        gymnasium.utils.RecordConstructorArgs.__init__(self)
+        gymnasium.Wrapper.__init__(self, env)
+
+    def compute_reward(self, achieved_goal, desired_goal, info):
+        """The wrapped env's reward for these goals, vectorised as the env's own."""
+        return self.env.get_wrapper_attr("compute_reward")(achieved_goal, desired_goal, info)
 
 
 def register_envs() -> None:
     for env_id, (entry_point, steps) in ENV_IDS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=steps)
+            wrappers = (ForwardComputeReward.wrapper_spec(),) if env_id in GOAL_ENV_IDS else ()
+            gymnasium.register(
+                id=env_id, entry_point=entry_point, max_episode_steps=steps, additional_wrappers=wrappers
+            )

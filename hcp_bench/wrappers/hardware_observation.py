@@ -78,4 +78,5 @@ class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordCo
         return entries
 
     def compute_reward(self, achieved_goal, desired_goal, info):
-        return self.env.unwrapped.compute_reward(achieved_goal, desired_goal, info)
+        """The wrapped goal env's reward: `hardware` does not enter it, so HER can relabel goals."""
+        return self.env.get_wrapper_attr("compute_reward")(achieved_goal, desired_goal, info)

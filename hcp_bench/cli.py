@@ -97,6 +97,34 @@ def _algos_list(args: argparse.Namespace) -> None:
         print(f"{row['name']:{width}s}  {origin:24s} {row['conditions_on']}")
 
 
+def _run(args: argparse.Namespace) -> None:
+    from hcp_bench.algorithms import Budget
+    from hcp_bench.runner import RunRequest, run_training
+
+    with reading_user_input():  # an unknown algorithm, split, task or preset; a bad budget
+        budget = Budget(episodes=args.episodes) if args.episodes is not None else None
+        budget = Budget(steps=args.steps) if args.steps is not None else budget
+        request = RunRequest(
+            algorithm=args.algo,
+            split=args.split,
+            preset=args.preset,
+            seed=args.seed,
+            out=Path(args.out),
+            task=args.task,
+            device=args.device,
+            **({"budget": budget} if budget is not None else {}),
+        )
+        from hcp_bench.algorithms import get_algorithm
+        from hcp_bench.runner.train import split_task
+
+        get_algorithm(request.algorithm).preset(request.preset)
+        split_task(request.split, request.task)
+    try:
+        run_training(request)
+    except FileExistsError as error:
+        raise UserError(str(error)) from error
+
+
 def _splits_list(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import list_splits, load_split
 
@@ -198,6 +226,19 @@ def build_parser() -> argparse.ArgumentParser:
     generate.add_argument("--force", action="store_true", help="overwrite an existing bank")
     generate.set_defaults(run=_bank_generate)
     bank.add_parser("verify", help="check the bank's hash and that every split resolves").set_defaults(run=_bank_verify)
+
+    run = commands.add_parser("run", help="train a registered algorithm on a split's training pool and save it")
+    run.add_argument("--algo", required=True, help="a registered algorithm (hcp-bench algos list)")
+    run.add_argument("--split", required=True, help="a split (hcp-bench splits list)")
+    run.add_argument("--task", help="the split's task, for splits with several (dynamics-only, novel)")
+    run.add_argument("--preset", choices=("smoke", "cpu", "paper"), default="smoke")
+    budget = run.add_mutually_exclusive_group()
+    budget.add_argument("--episodes", type=int, help="training episodes (default: 10)")
+    budget.add_argument("--steps", type=int, help="training env steps")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
+    run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
+    run.set_defaults(run=_run)
 
     algos = commands.add_parser("algos", help="the registered algorithms (entry points)").add_subparsers(
         dest="action", required=True

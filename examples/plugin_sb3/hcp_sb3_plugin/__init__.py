@@ -1,0 +1,105 @@
+"""Stable-Baselines3's SAC with its `HerReplayBuffer`, registered as the hcp-bench algorithm `sb3-sac-her`.
+
+An example of a third-party plug-in: this package's `setup.cfg` registers the class under the
+entry-point group `hcp_bench.algorithms`, and hcp-bench finds it by name. The policy sees the
+manipulator tasks' goal observation plus the HCP-E kinematic vector (`hardware = "kinematic"`),
+so it is SAC+HER conditioned like HCP-E.
+
+HER samples finished episodes only, so `learning_starts` exceeds one 200-step episode, and
+`copy_info_dict=True` hands each transition's `info` to `compute_reward`, so relabelled rewards
+keep the action penalty. The checkpoint holds SB3's saved model (networks, optimisers,
+counters); SB3 does not save its replay buffer with the model, so a resumed run starts with an
+empty buffer.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from stable_baselines3 import SAC, HerReplayBuffer
+
+from hcp_bench.algorithms import Algorithm, Budget, Progress
+
+EPISODE_STEPS = 200
+"""Steps per training episode of the manipulator tasks, when the env does not say."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class SacHerConfig:
+    learning_rate: float = 3e-4
+    """Adam's step size (SB3's default)."""
+    buffer_size: int = 1_000_000
+    """Replay transitions."""
+    batch_size: int = 256
+    learning_starts: int = 400
+    """Env steps before the first gradient step: more than one episode, which HER needs."""
+    gamma: float = 0.95
+    """Discount (OpenAI HER's for 50-step goals is 0.98; 0.95 here for 200-step episodes)."""
+    n_sampled_goal: int = 4
+    """Relabelled goals per real transition ("future" strategy)."""
+    torch_threads: int = 1
+    """Torch threads in this process (one per process: the default made SB3 16x slower on two cores)."""
+
+
+class SacHer(Algorithm):
+    name = "sb3-sac-her"
+    conditions_on = "the HCP-E kinematic vector (Stable-Baselines3 SAC with its HerReplayBuffer)"
+    hardware = "kinematic"
+    Config = SacHerConfig
+    presets = {
+        "smoke": SacHerConfig(buffer_size=20_000, batch_size=64),
+        "cpu": SacHerConfig(),
+    }
+
+    def __init__(self, config: SacHerConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
+        super().__init__(config, env_factory, seed=seed, device=device)
+        torch.set_num_threads(config.torch_threads)
+        self.env = env_factory(0)
+        spec = getattr(self.env, "spec", None)
+        self.episode_steps = getattr(spec, "max_episode_steps", None) or EPISODE_STEPS
+        self.model = self._new_model()
+
+    def _new_model(self) -> SAC:
+        config = self.config
+        return SAC(
+            "MultiInputPolicy",
+            self.env,
+            learning_rate=config.learning_rate,
+            buffer_size=config.buffer_size,
+            batch_size=config.batch_size,
+            learning_starts=config.learning_starts,
+            gamma=config.gamma,
+            replay_buffer_class=HerReplayBuffer,
+            replay_buffer_kwargs={
+                "n_sampled_goal": config.n_sampled_goal,
+                "goal_selection_strategy": "future",
+                "copy_info_dict": True,
+            },
+            seed=self.seed,
+            device=self.device,
+            verbose=0,
+        )
+
+    def train(self, budget: Budget, callback=None) -> None:
+        steps = budget.steps if budget.steps is not None else budget.episodes * self.episode_steps
+        if steps:
+            self.model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        if callback is not None:
+            done = self.model.num_timesteps
+            callback(Progress(episodes=done // self.episode_steps, steps=done))
+
+    def act(self, observation) -> np.ndarray:
+        action, _ = self.model.predict(observation, deterministic=True)
+        return action
+
+    def state_dict(self) -> dict:
+        buffer = io.BytesIO()
+        self.model.save(buffer)
+        return {"sb3_model_zip": torch.frombuffer(bytearray(buffer.getvalue()), dtype=torch.uint8)}
+
+    def load_state_dict(self, state: dict) -> None:
+        data = io.BytesIO(state["sb3_model_zip"].numpy().tobytes())
+        self.model = SAC.load(data, env=self.env, device=self.device)

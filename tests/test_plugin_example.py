@@ -1,0 +1,41 @@
+"""The example plug-in (`examples/plugin_sb3`): a separate package registers `sb3-sac-her`, and
+hcp-bench trains it through its command line without any change to hcp-bench.
+
+CI installs it (`pip install -e examples/plugin_sb3`, the README's test command); elsewhere the
+test is skipped.
+"""
+
+import subprocess
+import sys
+
+import gymnasium
+import pytest
+
+from hcp_bench.algorithms import get_algorithm, registrations
+from hcp_bench.runner.train import training_env_factory
+
+pytestmark = pytest.mark.skipif(
+    "sb3-sac-her" not in registrations(),
+    reason="the example plug-in is not installed (pip install -e examples/plugin_sb3)",
+)
+
+
+def test_the_plugin_is_registered_by_its_own_distribution():
+    registration = registrations()["sb3-sac-her"]
+    assert registration.distribution == "hcp-sb3-plugin"
+    assert get_algorithm("sb3-sac-her").hardware == "kinematic"
+
+
+def test_hcp_bench_trains_the_plugin_through_its_command_line(tmp_path):
+    command = [sys.executable, "-m", "hcp_bench", "run", "--algo", "sb3-sac-her", "--split", "reacher-E"]
+    result = subprocess.run([*command, "--steps", "450", "--out", str(tmp_path)], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    checkpoint = tmp_path / "sb3-sac-her-reacher-E-seed0" / "checkpoint.pt"
+    plugin = get_algorithm("sb3-sac-her")
+    factory = training_env_factory(plugin, "reacher-E", "reacher")
+    restored = plugin.load(checkpoint, factory)
+    assert restored.model.num_timesteps == 450  # 50 gradient steps after the 400 of warm-up
+    env = factory(0)
+    observation, _ = env.reset(seed=0)
+    assert gymnasium.spaces.Box(-1, 1, (7,)).contains(restored.act(observation))
+    env.close()

@@ -45,6 +45,15 @@ def _spin_base(client, spec, speed=1.0, steps=100, torque0=0.0):
 HOLD = (10.0,) * 6  # dry friction that keeps the other joints still
 
 
+def _coast(robot, steps):
+    """Joint speeds (steps x dof) while the robot moves under zero torque."""
+    speeds = []
+    for _ in range(steps):
+        robot.step()
+        speeds.append(robot.joint_state()[1])
+    return np.array(speeds)
+
+
 def test_more_damping_slows_a_free_joint_at_the_rate_physics_predicts(client):
     _zero_gravity(client)
     speeds = {}
@@ -67,11 +76,7 @@ def test_heavy_damping_stops_a_light_joint_without_overshoot(client):
     inertia = _mass_matrix(spec)[6, 6]
     assert 50.0 * DT / inertia > 2.0
     robot.reset_joint_state(np.zeros(7), np.r_[np.zeros(6), 5.0])
-    speeds = []
-    for _ in range(50):
-        robot.step()
-        speeds.append(robot.joint_state()[1])
-    speeds = np.array(speeds)
+    speeds = _coast(robot, steps=50)
     assert np.all(np.isfinite(speeds))
     # The wrist stops within a step or two; its momentum goes to the arm, whose speeds stay
     # below the initial 5 rad/s (explicit damping would have grown them without bound).
@@ -287,11 +292,7 @@ def test_damping_of_50_never_diverges_wherever_its_motor_sits(client, joint, on_
     velocities = np.zeros(7)
     velocities[joint] = 5.0
     robot.reset_joint_state(np.zeros(7), velocities)
-    speeds = []
-    for _ in range(50):
-        robot.step()
-        speeds.append(robot.joint_state()[1])
-    speeds = np.array(speeds)
+    speeds = _coast(robot, steps=50)
     assert np.all(np.isfinite(speeds))
     assert np.abs(speeds).max() < 5.0  # the momentum spreads over the arm; nothing grows
     assert abs(speeds[-1, joint]) < 0.05 * np.abs(speeds[-1]).max() + 1e-3  # the damped joint stopped

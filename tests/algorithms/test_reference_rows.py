@@ -8,11 +8,22 @@ import pytest
 import hcp_bench  # noqa: F401  (registers the env ids)
 from hcp_bench.algorithms import Budget, get_algorithm, registrations
 from hcp_bench.envs.hopper import zero_action_return
+from hcp_bench.wrappers import HardwareObservation
 from tests.conftest import nominal_spec
 
 
 def _reacher(index=0, robot=None):
     return gymnasium.make("hcp_bench/Reacher-v0", robot=robot or nominal_spec("I"), mode="eval")
+
+
+def _factory(algorithm_class):
+    """The nominal type-I reacher, with the hardware the algorithm asks for."""
+
+    def make(index=0):
+        env = _reacher()
+        return HardwareObservation(env, algorithm_class.hardware) if algorithm_class.hardware else env
+
+    return make
 
 
 def _episode(agent, env, seed=0):
@@ -27,13 +38,14 @@ def _episode(agent, env, seed=0):
 @pytest.mark.parametrize("name", sorted(registrations()))
 def test_each_algorithm_trains_saves_loads_and_acts(name, tmp_path):
     algorithm_class = get_algorithm(name)
-    algorithm = algorithm_class(algorithm_class.preset("smoke"), _reacher, seed=3)
+    factory = _factory(algorithm_class)
+    algorithm = algorithm_class(algorithm_class.preset("smoke"), factory, seed=3)
     algorithm.train(Budget(episodes=1))
     path = algorithm.save(tmp_path / f"{name}.pt")
-    restored = algorithm_class.load(path, _reacher)
+    restored = algorithm_class.load(path, factory)
     assert restored.seed == 3 and restored.config == algorithm.config
     restored.train(Budget(episodes=1))  # resumes
-    env = _reacher()
+    env = factory()
     observation, _ = env.reset(seed=0)
     action = restored.agent(env).act(observation)
     assert env.action_space.contains(np.asarray(action, dtype=np.float32))

@@ -1,0 +1,1 @@
+"""Pieces the baselines share: networks, the HER replay buffer, observation flattening."""

@@ -1,0 +1,87 @@
+"""DDPG+HER: the authors' HER storage, the reference's networks, and a resume that loses nothing."""
+
+import gymnasium
+import numpy as np
+import pytest
+import torch
+from hcp_baselines.common.her import LATER_GOALS, Episode, her_transitions
+from hcp_baselines.common.networks import Actor, Critic
+
+import hcp_bench  # noqa: F401  (registers the env ids)
+from hcp_bench.algorithms import Budget, get_algorithm
+from hcp_bench.envs.goal_env import goal_reward
+from hcp_bench.wrappers import HardwareObservation
+from tests.conftest import nominal_spec
+
+
+def _compute_reward(achieved, desired, infos):
+    return goal_reward(achieved, desired, np.array([info["action_penalty"] for info in infos]))
+
+
+def _episode(steps=10):
+    rng = np.random.default_rng(0)
+    return Episode(
+        state=rng.normal(size=(steps, 14)),
+        achieved=rng.normal(size=(steps, 3)),
+        next_state=rng.normal(size=(steps, 14)),
+        next_achieved=rng.normal(size=(steps, 3)),
+        goal=np.tile([0.5, 0.0, 0.2], (steps, 1)),
+        action=rng.uniform(-1, 1, (steps, 7)),
+        penalty=rng.uniform(0, 0.5, steps),
+        hardware=np.arange(4.0),
+    )
+
+
+def test_her_stores_each_step_with_its_goal_its_own_achieved_goal_and_three_later_ones():
+    episode = _episode()
+    batch = her_transitions(episode, _compute_reward, np.random.default_rng(1))
+    stored = len(episode.action) - (LATER_GOALS + 1)
+    group = 2 + LATER_GOALS
+    assert len(batch["reward"]) == stored * group
+    for t in range(stored):
+        rows = slice(t * group, (t + 1) * group)
+        goals = batch["goal"][rows]
+        assert np.allclose(batch["state"][rows], episode.state[t])
+        assert np.allclose(goals[0], episode.goal[t])  # the real goal
+        assert np.allclose(goals[1], episode.next_achieved[t])  # its own achievement: a success
+        assert batch["reward"][rows][1] == pytest.approx(1.0 - episode.penalty[t], abs=1e-6)
+        assert batch["done"][rows][1] == 1.0
+        later = [int(np.flatnonzero(np.all(np.isclose(episode.next_achieved, g), axis=1))[0]) for g in goals[2:]]
+        assert len(set(later)) == LATER_GOALS and min(later) > t  # distinct, strictly later steps
+    expected = _compute_reward(batch["next_achieved"], batch["goal"], [{"action_penalty": 0.0}] * len(batch["goal"]))
+    penalties = np.repeat(episode.penalty[:stored], group)
+    assert np.allclose(batch["reward"], expected - penalties, atol=1e-6)  # what the env would pay
+    assert np.all(batch["hardware"] == episode.hardware)
+
+
+def test_the_critic_takes_the_action_after_its_first_layer_and_last_layers_start_small():
+    actor, critic = Actor(20, 7), Critic(20, 7)
+    assert [m.out_features for m in actor.net if isinstance(m, torch.nn.Linear)] == [128, 256, 256, 7]
+    assert critic.first[0].in_features == 20 and critic.rest[0].in_features == 128 + 7
+    assert actor.net[-2].weight.abs().max() <= 3e-3 and critic.rest[-1].weight.abs().max() <= 3e-3
+    assert isinstance(actor.net[1], torch.nn.SELU) and isinstance(actor.net[-1], torch.nn.Tanh)
+
+
+def _factory(index=0):
+    return HardwareObservation(gymnasium.make("hcp_bench/Reacher-v0", robot=nominal_spec("I")), "kinematic")
+
+
+def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
+    hcp_e = get_algorithm("hcp-e")
+    config = hcp_e.preset("smoke")
+    straight = hcp_e(config, _factory, seed=5)
+    straight.train(Budget(episodes=3))
+    first = hcp_e(config, _factory, seed=5)
+    first.train(Budget(episodes=2))
+    resumed = hcp_e.load(first.save(tmp_path / "hcp-e.pt"), _factory)
+    resumed.train(Budget(episodes=1))
+    assert resumed.episodes == straight.episodes == 3 and resumed.buffer.size == straight.buffer.size
+    for name, value in straight.actor.state_dict().items():
+        assert torch.equal(value, resumed.actor.state_dict()[name]), name
+
+
+def test_the_variants_are_one_implementation_configured():
+    classes = {name: get_algorithm(name) for name in ("ddpg-her", "hcp-e", "ddpg-her-dyn", "ddpg-her-random")}
+    assert {cls.hardware for cls in classes.values()} == {None, "kinematic", "dynamics", "random"}
+    assert all(cls.train is classes["ddpg-her"].train for cls in classes.values())
+    assert classes["hcp-e"].preset("paper") == classes["ddpg-her"].preset("paper")

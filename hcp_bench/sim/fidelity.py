@@ -22,7 +22,7 @@ from hcp_bench.robots.hopper_geometry import ROOT_JOINTS, standing_height
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.loading import connect, load_robot
-from hcp_bench.sim.model import pinocchio_model
+from hcp_bench.sim.model import actuated_indices, pinocchio_model
 from hcp_bench.sim.settings import PhysicsSettings
 
 MAX_START_ANGLE = 0.3
@@ -45,7 +45,7 @@ def model_acceleration(spec: RobotSpec, model, data, q, qd, tau, root_q=None) ->
     are at rest and unactuated.
     """
     damping, friction = np.asarray(spec.damping), np.asarray(spec.friction)
-    actuated = _actuated_columns(spec, model)
+    actuated = actuated_indices(model, spec)
     q_full, qd_full, tau_full = np.zeros(model.nq), np.zeros(model.nv), np.zeros(model.nv)
     if root_q is not None:
         q_full[np.setdiff1d(np.arange(model.nv), actuated)] = root_q
@@ -56,14 +56,10 @@ def model_acceleration(spec: RobotSpec, model, data, q, qd, tau, root_q=None) ->
 
 def _start_range(spec: RobotSpec, model) -> tuple[np.ndarray, np.ndarray]:
     """|q| <= 0.3 rad, kept 0.05 rad inside the joint limits (the hopper's knee ends at 0)."""
-    columns = [model.joints[model.getJointId(joint)].idx_q for joint in spec.actuated_joints]
+    columns = actuated_indices(model, spec)
     low = np.maximum(-MAX_START_ANGLE, model.lowerPositionLimit[columns] + LIMIT_MARGIN)
     high = np.minimum(MAX_START_ANGLE, model.upperPositionLimit[columns] - LIMIT_MARGIN)
     return low, high
-
-
-def _actuated_columns(spec: RobotSpec, model) -> np.ndarray:
-    return np.array([model.joints[model.getJointId(joint)].idx_v for joint in spec.actuated_joints])
 
 
 def _root_configuration(spec: RobotSpec, robot) -> np.ndarray | None:

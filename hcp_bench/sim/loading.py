@@ -36,7 +36,7 @@ import pinocchio
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO, render_urdf, write_urdf
 from hcp_bench.sim.bullet import pybullet
-from hcp_bench.sim.model import mass_matrix, pinocchio_model
+from hcp_bench.sim.model import actuated_indices, mass_matrix, pinocchio_model
 from hcp_bench.sim.settings import PhysicsSettings
 
 GRAVITY = -9.81
@@ -237,7 +237,7 @@ def joint_link_inertias(spec: RobotSpec, tool: str = "gripper") -> np.ndarray:
     model = pinocchio_model(spec, tool)
     model.armature = np.zeros(model.nv)
     inverse = np.linalg.inv(mass_matrix(model, pinocchio.neutral(model)))
-    columns = [model.joints[model.getJointId(joint)].idx_v for joint in spec.actuated_joints]
+    columns = actuated_indices(model, spec)
     return 1.0 / inverse[columns, columns]
 
 

@@ -18,10 +18,18 @@ from hcp_bench.robots.urdf import render_urdf
 def pinocchio_model(spec: RobotSpec, tool: str = "gripper") -> pinocchio.Model:
     model = pinocchio.buildModelFromXML(render_urdf(spec, tool, armature=False))
     armature = np.zeros(model.nv)
-    for joint, value in zip(spec.actuated_joints, spec.armature):
-        armature[model.joints[model.getJointId(joint)].idx_v] = value
+    armature[actuated_indices(model, spec)] = spec.armature
     model.armature = armature
     return model
+
+
+def actuated_indices(model: pinocchio.Model, spec: RobotSpec) -> np.ndarray:
+    """Where the actuated joints (chain order) sit in the model's configuration and velocity.
+
+    Every joint of these models has one degree of freedom (revolute or prismatic), so a
+    joint's index is the same in `q` and in `v`.
+    """
+    return np.array([model.joints[model.getJointId(joint)].idx_v for joint in spec.actuated_joints])
 
 
 def mass_matrix(model: pinocchio.Model, q: np.ndarray, data: pinocchio.Data | None = None) -> np.ndarray:

@@ -55,11 +55,17 @@ FIELD_OF_VIEW = 50.0  # degrees, vertical
 LEGEND_HEIGHT = 70  # pixels below the tiles of `render_grid`
 
 
-def camera_image(client_id: int, camera: Camera, width: int, height: int) -> np.ndarray:
-    """An RGB image (height x width x 3, uint8) of the client's scene seen from `camera`."""
+def _camera_matrices(camera: Camera, width: int, height: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """PyBullet's view and projection matrices (16 numbers each, column-major) of `camera`."""
     target, distance, yaw, pitch = camera
     view = pybullet.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
     projection = pybullet.computeProjectionMatrixFOV(FIELD_OF_VIEW, width / height, 0.05, 10.0)
+    return view, projection
+
+
+def camera_image(client_id: int, camera: Camera, width: int, height: int) -> np.ndarray:
+    """An RGB image (height x width x 3, uint8) of the client's scene seen from `camera`."""
+    view, projection = _camera_matrices(camera, width, height)
     _, _, rgba, _, _ = pybullet.getCameraImage(
         width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER, physicsClientId=client_id
     )
@@ -68,9 +74,7 @@ def camera_image(client_id: int, camera: Camera, width: int, height: int) -> np.
 
 def project(camera: Camera, width: int, height: int, point) -> tuple[float, float]:
     """The pixel (column, row) at which `camera_image` shows the world point `point`."""
-    target, distance, yaw, pitch = camera
-    view = np.reshape(pybullet.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2), (4, 4)).T
-    projection = np.reshape(pybullet.computeProjectionMatrixFOV(FIELD_OF_VIEW, width / height, 0.05, 10.0), (4, 4)).T
+    view, projection = (np.reshape(matrix, (4, 4)).T for matrix in _camera_matrices(camera, width, height))
     clip = projection @ view @ np.r_[np.asarray(point, dtype=float), 1.0]
     x, y = clip[:2] / clip[3]
     return (x + 1.0) / 2.0 * width, (1.0 - y) / 2.0 * height

@@ -53,6 +53,8 @@ class DdpgHerConfig:
 
 
 PAPER = DdpgHerConfig()
+EPISODE_STEPS = 200
+"""Steps per episode of the manipulator tasks, when the env does not say."""
 
 
 class DdpgHer(Algorithm):
@@ -78,6 +80,8 @@ class DdpgHer(Algorithm):
         self.state_dim = spaces["observation"].shape[0]
         self.hardware_dim = spaces["hardware"].shape[0] if self.hardware is not None else 0
         self.action_dim = self.env.action_space.shape[0]
+        self.episode_steps = getattr(self.env.spec, "max_episode_steps", None) or EPISODE_STEPS
+        """Steps per training episode: a `--steps` budget is rounded up to whole episodes."""
         inputs = self.state_dim + 6 + self.hardware_dim
         self.actor = Actor(inputs, self.action_dim, config.hidden).to(device)
         self.critic = Critic(inputs, self.action_dim, config.hidden).to(device)
@@ -118,7 +122,8 @@ class DdpgHer(Algorithm):
 
     # -- learning ---------------------------------------------------------------------------
     def train(self, budget: Budget, callback=None) -> None:
-        target_episodes = self.episodes + (budget.episodes if budget.episodes is not None else -(-budget.steps // 200))
+        episodes = budget.episodes if budget.episodes is not None else -(-budget.steps // self.episode_steps)
+        target_episodes = self.episodes + episodes
         while self.episodes < target_episodes:
             episode, success = self._collect()
             self.buffer.add(her_transitions(episode, self.env.get_wrapper_attr("compute_reward"), self.rng))

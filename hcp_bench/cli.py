@@ -99,7 +99,7 @@ def _algos_list(args: argparse.Namespace) -> None:
 
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
-    from hcp_bench.runner import RunRequest, run_training
+    from hcp_bench.runner import RunRequest, plan_run, run_training
 
     with reading_user_input():  # an unknown algorithm, split, task or preset; a bad budget
         budget = Budget(episodes=args.episodes) if args.episodes is not None else None
@@ -114,13 +114,9 @@ def _run(args: argparse.Namespace) -> None:
             device=args.device,
             **({"budget": budget} if budget is not None else {}),
         )
-        from hcp_bench.algorithms import get_algorithm
-        from hcp_bench.runner.train import split_task
-
-        get_algorithm(request.algorithm).preset(request.preset)
-        split_task(request.split, request.task)
+        plan = plan_run(request)
     try:
-        run_training(request)
+        run_training(plan)
     except FileExistsError as error:
         raise UserError(str(error)) from error
 

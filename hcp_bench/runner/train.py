@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import platform
 import sys
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,6 +22,7 @@ from typing import Any
 from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import get_task
+from hcp_bench.files import atomic_path
 from hcp_bench.robots.splits import load_split, split_sha256
 
 PRESETS = ("smoke", "cpu", "paper")
@@ -87,11 +86,27 @@ def resolve_device(device: str) -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
-def run_training(request: RunRequest, report: Callable[[str], None] = print) -> Path:
-    """Trains and saves as `request` says; the run directory."""
+@dataclass(frozen=True)
+class RunPlan:
+    """A request with its names resolved: the algorithm's class, its preset's config, the task."""
+
+    request: RunRequest
+    algorithm_class: type[Algorithm]
+    config: Any
+    task: str
+
+
+def plan_run(request: RunRequest) -> RunPlan:
+    """Resolves `request`'s algorithm, preset and task; a ValueError names whichever is wrong."""
     algorithm_class = get_algorithm(request.algorithm)
     config = algorithm_class.preset(request.preset)
-    task = split_task(request.split, request.task)
+    return RunPlan(request, algorithm_class, config, split_task(request.split, request.task))
+
+
+def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = print) -> Path:
+    """Trains and saves as the request (or its plan) says; the run directory."""
+    plan = run if isinstance(run, RunPlan) else plan_run(run)
+    request, algorithm_class, config, task = plan.request, plan.algorithm_class, plan.config, plan.task
     directory = request.directory
     if (directory / "checkpoint.pt").exists():
         raise FileExistsError(f"{directory} already holds a run; choose another --out or --seed, or remove it")
@@ -169,9 +184,5 @@ def _package_versions() -> dict[str, str]:
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(handle, "w") as stream:
-        json.dump(data, stream, indent=2)
-        stream.write("\n")
-    os.replace(temporary, path)
+    with atomic_path(path) as temporary:
+        temporary.write_text(json.dumps(data, indent=2) + "\n")

@@ -7,10 +7,10 @@ file renamed into place), so an interrupted save leaves the previous checkpoint 
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
+
+from hcp_bench.files import atomic_path
 
 FORMAT = 1
 """Version of the checkpoint layout."""
@@ -23,16 +23,9 @@ def write_checkpoint(
     import torch
 
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = {"format": FORMAT, "algorithm": algorithm, "config": config, "seed": seed, "state": state}
-    handle, temporary = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    os.close(handle)
-    try:
+    with atomic_path(path) as temporary:
         torch.save(payload, temporary)
-        os.replace(temporary, path)
-    finally:
-        if os.path.exists(temporary):
-            os.remove(temporary)
     return path
 
 

@@ -10,6 +10,7 @@ import tempfile
 from contextlib import redirect_stderr
 from pathlib import Path
 
+from hcp_bench.files import atomic_path
 from hcp_bench.robots.spec import RobotSpec
 
 TOOLS = ("gripper", "peg")
@@ -86,10 +87,8 @@ def write_urdf(spec: RobotSpec, tool: str = "gripper", directory: str | os.PathL
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{_safe(spec.robot_id)}-{tool}-{digest}.urdf"
     if not path.exists():
-        handle, temporary = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
+        with atomic_path(path) as temporary:
+            temporary.write_text(text)
     return path
 
 

@@ -1,4 +1,4 @@
-"""Hardware encodings: HCP-E (kinematic), ground-truth dynamics and random vectors."""
+"""Hardware encodings: HCP-E (kinematic), ground-truth dynamics and lengths, and random vectors."""
 
 from __future__ import annotations
 
@@ -11,10 +11,11 @@ from hcp_bench.encoding.kinematic import (
     kinematic_encoder,
     kinematic_encoding,
 )
+from hcp_bench.encoding.lengths import LENGTHS_DIM, lengths_encoding
 from hcp_bench.encoding.random_vector import random_encoding
 from hcp_bench.robots.spec import RobotSpec
 
-ENCODING_KINDS = ("kinematic", "kinematic_world", "dynamics", "random")
+ENCODING_KINDS = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")
 
 
 def encode(spec: RobotSpec, kind: str, tool: str = "gripper") -> np.ndarray:
@@ -23,6 +24,8 @@ def encode(spec: RobotSpec, kind: str, tool: str = "gripper") -> np.ndarray:
         return kinematic_encoding(spec, variant=kind, tool=tool)
     if kind == "dynamics":
         return dynamics_encoding(spec)
+    if kind == "lengths":
+        return lengths_encoding(spec)
     if kind == "random":
         return random_encoding(spec)
     raise ValueError(f"kind: expected one of {list(ENCODING_KINDS)}, got {kind!r}")
@@ -32,10 +35,12 @@ __all__ = [
     "DYNAMICS_DIM",
     "ENCODING_KINDS",
     "KINEMATIC_DIM",
+    "LENGTHS_DIM",
     "KinematicEncoder",
     "dynamics_encoding",
     "encode",
     "kinematic_encoder",
     "kinematic_encoding",
+    "lengths_encoding",
     "random_encoding",
 ]

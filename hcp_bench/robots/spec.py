@@ -126,6 +126,11 @@ class RobotSpec:
     def __hash__(self) -> int:
         return hash(self.to_json())
 
+    def __reduce__(self):
+        """Pickles (and deep-copies) through `to_dict`: the read-only mappings cannot be pickled,
+        and Gymnasium copies an env's spec, process pools and Ray send specs to workers."""
+        return (RobotSpec.from_dict, (self.to_dict(),))
+
 
 def _check_names(field: str, values: Mapping[str, float], expected: tuple[str, ...]) -> None:
     if set(values) != set(expected):

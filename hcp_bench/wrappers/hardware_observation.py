@@ -1,8 +1,10 @@
 """`HardwareObservation`: adds the robot's hardware vector to a Dict observation as `hardware`.
 
 Kinds: `kinematic` (HCP-E, once per robot), `kinematic_world` (recomputed every step from the
-current joint angles), `dynamics`, `random`, or `robot_index` (the robot's position in the
-env's pool, for a learned embedding as in HCP-I).
+current joint angles), `dynamics`, `lengths` (the true link lengths), `random`, or
+`robot_index` (the robot's position in the env's pool). Vector kinds combine with `+`, in
+order: `kinematic+dynamics` (HCP-E + dynamics, 48 + 28 numbers), `lengths+dynamics` (the true
+parameters).
 """
 
 from __future__ import annotations
@@ -13,15 +15,36 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from hcp_bench.encoding import DYNAMICS_DIM, KINEMATIC_DIM, dynamics_encoding, kinematic_encoder, random_encoding
+from hcp_bench.encoding import (
+    DYNAMICS_DIM,
+    KINEMATIC_DIM,
+    LENGTHS_DIM,
+    dynamics_encoding,
+    kinematic_encoder,
+    lengths_encoding,
+    random_encoding,
+)
 
-KINDS = ("kinematic", "kinematic_world", "dynamics", "random", "robot_index")
+VECTOR_KINDS = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")
+KINDS = (*VECTOR_KINDS, "robot_index")
+"""The single kinds; vector kinds also combine as `a+b`."""
+PER_ROBOT = {"kinematic": None, "dynamics": dynamics_encoding, "lengths": lengths_encoding, "random": random_encoding}
+"""The kinds computed once per robot (the kinematic one by its encoder) and kept."""
+
+
+def kind_parts(kind: str) -> tuple[str, ...]:
+    """The single kinds of `kind` (`kinematic+dynamics` -> both); a ValueError for an unknown one."""
+    parts = tuple(kind.split("+"))
+    known = KINDS if len(parts) == 1 else VECTOR_KINDS
+    if any(part not in known for part in parts) or len(set(parts)) != len(parts):
+        combinations = f"a '+' combination of {list(VECTOR_KINDS)}"
+        raise ValueError(f"kind: expected one of {list(KINDS)} or {combinations}, got {kind!r}")
+    return parts
 
 
 class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstructorArgs):
     def __init__(self, env: gymnasium.Env, kind: str = "kinematic") -> None:
-        if kind not in KINDS:
-            raise ValueError(f"kind: expected one of {list(KINDS)}, got {kind!r}")
+        self.parts = kind_parts(kind)
         gymnasium.utils.RecordConstructorArgs.__init__(self, kind=kind)
         gymnasium.ObservationWrapper.__init__(self, env)
         base = env.observation_space
@@ -39,10 +62,16 @@ class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordCo
     def _space(self) -> spaces.Space:
         if self.kind == "robot_index":
             return spaces.Discrete(len(self.env.unwrapped.pool))
-        if self.kind in ("kinematic", "kinematic_world"):
-            return spaces.Box(-np.inf, np.inf, (KINEMATIC_DIM,), dtype=np.float64)
-        upper = np.inf if self.kind == "dynamics" else 1.0
-        return spaces.Box(0.0, upper, (DYNAMICS_DIM,), dtype=np.float64)
+        bounds = {
+            "kinematic": (-np.inf, np.inf, KINEMATIC_DIM),
+            "kinematic_world": (-np.inf, np.inf, KINEMATIC_DIM),
+            "dynamics": (0.0, np.inf, DYNAMICS_DIM),
+            "lengths": (-np.inf, np.inf, LENGTHS_DIM),
+            "random": (0.0, 1.0, DYNAMICS_DIM),
+        }
+        low = np.concatenate([np.full(bounds[part][2], bounds[part][0]) for part in self.parts])
+        high = np.concatenate([np.full(bounds[part][2], bounds[part][1]) for part in self.parts])
+        return spaces.Box(low, high, dtype=np.float64)
 
     def hardware(self) -> np.ndarray | int:
         """The current robot's vector (or pool index)."""
@@ -53,18 +82,17 @@ class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordCo
             if index < 0:
                 raise ValueError(f"robot {spec.robot_id!r} is not in the env's pool; it has no robot_index")
             return index
-        if self.kind == "kinematic_world":
-            q, _ = env.robot.joint_state()
+        return np.concatenate([self._part(part, spec) for part in self.parts])
+
+    def _part(self, part: str, spec) -> np.ndarray:
+        if part == "kinematic_world":
+            q, _ = self.env.unwrapped.robot.joint_state()
             return self._encoder(spec).encode(q, world=True)
-        if spec.robot_id not in self._vectors:
-            if self.kind == "kinematic":
-                vector = self._encoder(spec).encode()
-            elif self.kind == "dynamics":
-                vector = dynamics_encoding(spec)
-            else:
-                vector = random_encoding(spec)
-            self._vectors[spec.robot_id] = vector
-        return self._vectors[spec.robot_id]
+        key = (part, spec.robot_id)
+        if key not in self._vectors:
+            encoding = PER_ROBOT[part]
+            self._vectors[key] = self._encoder(spec).encode() if encoding is None else encoding(spec)
+        return self._vectors[key]
 
     def _encoder(self, spec):
         if spec.robot_id not in self._encoders:

@@ -81,7 +81,8 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
 
 
 def test_the_variants_are_one_implementation_configured():
-    classes = {name: get_algorithm(name) for name in ("ddpg-her", "hcp-e", "ddpg-her-dyn", "ddpg-her-random")}
-    assert {cls.hardware for cls in classes.values()} == {None, "kinematic", "dynamics", "random"}
+    names = ("ddpg-her", "hcp-e", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random", "hcp-i")
+    classes = {name: get_algorithm(name) for name in names}
+    assert {cls.hardware for cls in classes.values()} == {None, "kinematic", "kinematic+dynamics", "dynamics", "random"}
     assert all(cls.train is classes["ddpg-her"].train for cls in classes.values())
     assert classes["hcp-e"].preset("paper") == classes["ddpg-her"].preset("paper")

@@ -16,6 +16,16 @@ def test_round_trip_through_json(kind):
         assert hash(again) == hash(spec)
 
 
+def test_a_spec_pickles_and_deep_copies_so_envs_and_workers_can_take_it():
+    import copy
+    import pickle
+
+    spec = sample_robots("hopper", 1, seed=2)[0]
+    assert pickle.loads(pickle.dumps(spec)) == spec
+    copied = copy.deepcopy(spec)
+    assert copied == spec and copied.link_lengths == spec.link_lengths
+
+
 def _invalid(**changes):
     data = sample_robots("E", 1, seed=0)[0].to_dict()
     data.update(changes)

@@ -12,7 +12,10 @@ def _env(kind, **kwargs):
     return HardwareObservation(gymnasium.make("hcp_bench/Reacher-v0", **kwargs), kind)
 
 
-@pytest.mark.parametrize("kind", ["kinematic", "kinematic_world", "dynamics", "random", "robot_index"])
+KINDS = ["kinematic", "kinematic_world", "dynamics", "lengths", "random", "robot_index", "kinematic+dynamics"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
 def test_wrapped_env_passes_the_checker(kind):
     env = _env(kind, split="reacher-E")
     check_env(env, skip_render_check=True)
@@ -45,6 +48,42 @@ def test_world_variant_follows_the_arm_and_index_names_the_pool_row():
     assert info["robot_id"] == f"E-test-{observation['hardware']:04d}"
 
 
-def test_unknown_kind():
+def test_combined_kinds_concatenate_their_parts_in_order():
+    kinds = ("kinematic+dynamics", "kinematic", "dynamics")
+    combined, kinematic, dynamics = (_env(kind, split="reacher-E") for kind in kinds)
+    for seed in range(2):
+        observation, _ = combined.reset(seed=seed)
+        parts = [env.reset(seed=seed)[0]["hardware"] for env in (kinematic, dynamics)]
+        np.testing.assert_allclose(observation["hardware"], np.concatenate(parts))
+    assert combined.observation_space["hardware"].shape == (48 + 28,)
+
+
+def test_hopper_true_parameters_are_its_scaled_lengths_and_dynamics():
+    """Lengths scaled by reference section 2's ranges (torso 0.40 +- 0.10, thigh 0.45 +- 0.10,
+    leg 0.50 +- 0.15, foot 0.39 +- 0.10), padded to 10, then the dynamics vector."""
+    env = HardwareObservation(gymnasium.make("hcp_bench/Hopper-v0", split="hopper"), "lengths+dynamics")
+    check_env(env, skip_render_check=True)
+    observation, _ = env.reset(seed=0)
+    spec = env.unwrapped.robot_spec
+    nominal_and_spread = {"torso": (0.40, 0.10), "thigh": (0.45, 0.10), "leg": (0.50, 0.15), "foot": (0.39, 0.10)}
+    lengths = [(spec.link_lengths[n] - (m - d)) / (2 * d) for n, (m, d) in nominal_and_spread.items()]
+    np.testing.assert_allclose(observation["hardware"][:4], lengths)
+    scaled = observation["hardware"][:4]
+    assert np.all(observation["hardware"][4:10] == 0.0) and np.all((scaled >= 0) & (scaled <= 1))
+    np.testing.assert_allclose(observation["hardware"][10:], dynamics_encoding(spec))
+    assert observation["observation"].shape == (11,)
+
+
+def test_a_manipulator_length_the_type_fixes_maps_to_the_middle():
+    from hcp_bench.encoding import lengths_encoding
+    from tests.conftest import nominal_spec
+
+    vector = lengths_encoding(nominal_spec("J"))
+    assert vector[1] == 0.5 and vector.shape == (10,)  # l1_1 is fixed at 0.02 m on type J
+    np.testing.assert_allclose(lengths_encoding(nominal_spec("I")), 0.5)
+
+
+@pytest.mark.parametrize("kind", ["learned", "robot_index+dynamics", "dynamics+dynamics"])
+def test_unknown_kind(kind):
     with pytest.raises(ValueError, match="kind"):
-        _env("learned", split="reacher-E")
+        _env(kind, split="reacher-E")

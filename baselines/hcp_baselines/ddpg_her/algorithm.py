@@ -23,9 +23,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from hcp_baselines.common.embedding import RobotEmbedding, pool_robot_ids
 from hcp_baselines.common.her import Episode, ReplayBuffer, her_transitions
 from hcp_baselines.common.networks import Actor, Critic
-from hcp_bench.algorithms import Algorithm, Budget, Progress
+from hcp_bench.algorithms import ADAPT_MODES, Algorithm, Budget, Progress
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,6 +54,8 @@ class DdpgHerConfig:
 
 
 PAPER = DdpgHerConfig()
+SMOKE = dict(warmup_episodes=1, gradient_steps=5, batch_size=32, buffer_size=20_000)
+"""What the `smoke` presets change: a seconds-long run for tests."""
 EPISODE_STEPS = 200
 """Steps per episode of the manipulator tasks, when the env does not say."""
 
@@ -67,7 +70,7 @@ class DdpgHer(Algorithm):
     presets = {
         "paper": PAPER,
         "cpu": PAPER,
-        "smoke": dataclasses.replace(PAPER, warmup_episodes=1, gradient_steps=5, batch_size=32, buffer_size=20_000),
+        "smoke": dataclasses.replace(PAPER, **SMOKE),
     }
 
     def __init__(self, config: DdpgHerConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
@@ -78,7 +81,7 @@ class DdpgHer(Algorithm):
         self.env = env_factory(0)
         spaces = self.env.observation_space
         self.state_dim = spaces["observation"].shape[0]
-        self.hardware_dim = spaces["hardware"].shape[0] if self.hardware is not None else 0
+        self.hardware_dim, stored_dim = self._hardware_sizes(spaces)
         self.action_dim = self.env.action_space.shape[0]
         self.episode_steps = getattr(self.env.spec, "max_episode_steps", None) or EPISODE_STEPS
         """Steps per training episode: a `--steps` budget is rounded up to whole episodes."""
@@ -93,9 +96,28 @@ class DdpgHer(Algorithm):
         self.critic_optimiser = torch.optim.Adam(
             self.critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay
         )
-        self.buffer = ReplayBuffer(config.buffer_size, self.state_dim, self.hardware_dim, self.action_dim)
+        self.buffer = ReplayBuffer(config.buffer_size, self.state_dim, stored_dim, self.action_dim)
         self.episodes = 0
         self.steps = 0
+
+    # -- what the robot contributes (overridden by HCP-I) ------------------------------------
+    def _hardware_sizes(self, spaces) -> tuple[int, int]:
+        """The hardware part of the networks' input, and what each stored transition carries."""
+        size = spaces["hardware"].shape[0] if self.hardware is not None else 0
+        return size, size
+
+    def _episode_hardware(self, observation: dict[str, Any], info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+        """For an episode that starts with `observation`: what its transitions store, and the
+        hardware input the policy acts with."""
+        vector = np.asarray(observation.get("hardware", np.zeros(0)), dtype=np.float32).reshape(-1)
+        return vector, vector
+
+    def _hardware_input(self, stored: torch.Tensor) -> torch.Tensor:
+        """The networks' hardware input for a batch of stored hardware columns."""
+        return stored
+
+    def _step_embedding(self) -> None:
+        """Applies the critic loss's gradient to learned hardware vectors, if there are any."""
 
     # -- acting -----------------------------------------------------------------------------
     def _inputs(self, state, achieved, goal, hardware) -> np.ndarray:
@@ -108,6 +130,9 @@ class DdpgHer(Algorithm):
 
     def act(self, observation: dict[str, Any]) -> np.ndarray:
         hardware = observation.get("hardware", ()) if self.hardware_dim else ()
+        return self._act_with(observation, hardware)
+
+    def _act_with(self, observation: dict[str, Any], hardware) -> np.ndarray:
         inputs = self._inputs(
             observation["observation"], observation["achieved_goal"], observation["desired_goal"], hardware
         )
@@ -141,9 +166,11 @@ class DdpgHer(Algorithm):
                 if stop:
                     break
 
-    def _collect(self) -> tuple[Episode, bool]:
-        observation, info = self.env.reset(seed=int(self.rng.integers(2**31)))
-        hardware = np.asarray(observation.get("hardware", np.zeros(0)), dtype=np.float32).reshape(-1)
+    def _collect(self, robot: Any = None) -> tuple[Episode, bool]:
+        """One exploring episode, on the pool's next robot or on `robot` (an id or a spec)."""
+        options = None if robot is None else {"robot": robot}
+        observation, info = self.env.reset(seed=int(self.rng.integers(2**31)), options=options)
+        stored, hardware = self._episode_hardware(observation, info)
         rows: dict[str, list] = {
             k: [] for k in ("state", "achieved", "next_state", "next_achieved", "goal", "action", "penalty")
         }
@@ -153,7 +180,7 @@ class DdpgHer(Algorithm):
                 observation["observation"],
                 observation["achieved_goal"],
                 observation["desired_goal"],
-                hardware[: self.hardware_dim],
+                hardware,
             )
             action = self._explore(inputs)
             next_observation, _, terminated, truncated, info = self.env.step(action)
@@ -167,19 +194,22 @@ class DdpgHer(Algorithm):
             observation, done = next_observation, terminated or truncated
             self.steps += 1
         arrays = {name: np.asarray(values, dtype=np.float32) for name, values in rows.items()}
-        return Episode(hardware=hardware[: self.hardware_dim], **arrays), bool(info["is_success"])
+        return Episode(hardware=stored, **arrays), bool(info["is_success"])
 
     def _batch(self) -> dict[str, torch.Tensor]:
         sample = self.buffer.sample(self.rng, self.config.batch_size)
         return {name: torch.as_tensor(values, device=self.device) for name, values in sample.items()}
 
-    def _gradient_step(self) -> tuple[float, float]:
+    def _gradient_step(self, train_networks: bool = True) -> tuple[float, float]:
+        """One critic and one actor step on a replay batch; with `train_networks` False only
+        learned hardware vectors move (HCP-I's adaptation with the networks frozen)."""
         if self.buffer.size == 0:
             return (np.nan, np.nan)
         batch = self._batch()
-        hardware = [batch["hardware"]] if self.hardware_dim else []
-        inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], *hardware], dim=-1)
-        next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], *hardware], dim=-1)
+        hardware = self._hardware_input(batch["hardware"])
+        inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], hardware], dim=-1)
+        frozen = inputs.detach()
+        next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], hardware.detach()], dim=-1)
         with torch.no_grad():
             target = batch["reward"] + self.config.gamma * (1.0 - batch["done"]) * self.critic_target(
                 next_inputs, self.actor_target(next_inputs)
@@ -187,9 +217,13 @@ class DdpgHer(Algorithm):
         critic_loss = nn.functional.mse_loss(self.critic(inputs, batch["action"]), target)
         self.critic_optimiser.zero_grad()
         critic_loss.backward()
-        self.critic_optimiser.step()
-        action = self.actor(inputs)
-        actor_loss = -self.critic(inputs, action).mean() + self.config.action_l2 * (action**2).mean()
+        self._step_embedding()
+        if train_networks:
+            self.critic_optimiser.step()
+        if not train_networks:
+            return critic_loss.item(), np.nan
+        action = self.actor(frozen)
+        actor_loss = -self.critic(frozen, action).mean() + self.config.action_l2 * (action**2).mean()
         self.actor_optimiser.zero_grad()
         actor_loss.backward()
         self.actor_optimiser.step()
@@ -235,6 +269,14 @@ class HcpE(DdpgHer):
     hardware = "kinematic"
 
 
+class HcpEDynamics(DdpgHer):
+    """HCP-E with the true dynamics too (SEED Fig. 12's HCP-E+dynamics): 48 + 28 numbers."""
+
+    name = "hcp-e-dyn"
+    conditions_on = "the HCP-E kinematic vector and the true dynamics vector (48 + 28 numbers)"
+    hardware = "kinematic+dynamics"
+
+
 class DdpgHerDynamics(DdpgHer):
     """DDPG+HER given the true dynamics (damping, friction, armature, mass scales)."""
 
@@ -249,3 +291,122 @@ class DdpgHerRandom(DdpgHer):
     name = "ddpg-her-random"
     conditions_on = "a random vector fixed per robot (a control for HCP-E)"
     hardware = "random"
+
+
+@dataclass(frozen=True, kw_only=True)
+class HcpIConfig(DdpgHerConfig):
+    embedding_dim: int = 32
+    """Numbers per learned robot vector (SEED Table 4 gives 32 for the hopper)."""
+    embedding_lr: float = 1e-4
+    """Adam's step size for the vectors (the networks' own in `paper`)."""
+
+
+class HcpI(DdpgHer):
+    """HCP-I: DDPG+HER given a learned vector per training robot (reference section 3).
+
+    The vectors (`RobotEmbedding`, N(0, 1) at the start) enter the networks where HCP-E's
+    vector does and are trained by the critic's loss; the actor's loss, which would move a
+    robot's vector to wherever Q is high, does not touch them. Transitions store the robot's
+    row. A robot outside the training pool acts with the mean vector until `adapt` fits one.
+    """
+
+    name = "hcp-i"
+    conditions_on = "a learned vector per training robot (HCP-I; new robots need adapt)"
+    hardware = None
+    Config = HcpIConfig
+    presets = {
+        "paper": HcpIConfig(),
+        "cpu": HcpIConfig(),
+        "smoke": HcpIConfig(**SMOKE),
+    }
+
+    def __init__(self, config: HcpIConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
+        super().__init__(config, env_factory, seed=seed, device=device)
+        self.embedding = RobotEmbedding(pool_robot_ids(self.env), config.embedding_dim, seed).to(device)
+        self.embedding_optimiser = torch.optim.Adam(self.embedding.parameters(), lr=config.embedding_lr)
+        self.adapted: RobotEmbedding | None = None
+        """The vectors `adapt` fitted to new robots."""
+        self._use_table(self.embedding, self.embedding_optimiser)
+
+    def _use_table(self, table: RobotEmbedding, optimiser: torch.optim.Optimizer) -> None:
+        """Makes `table` the one that episodes and gradient steps use and train."""
+        self.table, self.table_optimiser = table, optimiser
+
+    def _hardware_sizes(self, spaces) -> tuple[int, int]:
+        return self.config.embedding_dim, 1
+
+    def _episode_hardware(self, observation, info) -> tuple[np.ndarray, np.ndarray]:
+        row = self.table.row(info["robot_id"])
+        return np.array([row], dtype=np.float32), self.table.vector(info["robot_id"]).cpu().numpy()
+
+    def _hardware_input(self, stored: torch.Tensor) -> torch.Tensor:
+        return self.table(stored.squeeze(-1))
+
+    def _step_embedding(self) -> None:
+        self.table_optimiser.step()
+        self.table_optimiser.zero_grad()
+
+    def robot_vector(self, robot_id: str) -> np.ndarray:
+        """The vector the policy acts with on `robot_id`: adapted, learned, or the mean."""
+        table = self.adapted if self.adapted is not None and robot_id in self.adapted else self.embedding
+        return table.vector(robot_id).cpu().numpy()
+
+    def act(self, observation) -> np.ndarray:
+        raise TypeError("hcp-i acts on a robot it must know: use algorithm.agent(env).act(observation)")
+
+    def agent(self, env) -> EmbeddingAgent:
+        return EmbeddingAgent(self, env)
+
+    def adapt(self, robots, episodes: int, mode: str = "embedding") -> None:
+        """A fresh N(0, 1) vector for each of `robots` (ids or specs), then `episodes` exploring
+        episodes on each, round robin, each followed by the usual gradient steps on a replay of
+        the new robots only: the vectors alone move (`mode="embedding"`) or the networks too
+        (`"all"`). The training robots' vectors stay as they were."""
+        if mode not in ADAPT_MODES:
+            raise ValueError(f"mode: expected one of {list(ADAPT_MODES)}, got {mode!r}")
+        ids = [getattr(robot, "robot_id", robot) for robot in robots]
+        self.adapted = RobotEmbedding(ids, self.config.embedding_dim, self.seed + 1).to(self.device)
+        training_buffer, self.buffer = (
+            self.buffer,
+            ReplayBuffer(self.config.buffer_size, self.state_dim, 1, self.action_dim),
+        )
+        self._use_table(self.adapted, torch.optim.Adam(self.adapted.parameters(), lr=self.config.embedding_lr))
+        try:
+            for _ in range(episodes):
+                for robot in robots:
+                    episode, _ = self._collect(robot)
+                    self.buffer.add(her_transitions(episode, self.env.get_wrapper_attr("compute_reward"), self.rng))
+                    for _ in range(self.config.gradient_steps):
+                        self._gradient_step(train_networks=mode == "all")
+        finally:
+            self.buffer = training_buffer
+            self._use_table(self.embedding, self.embedding_optimiser)
+
+    def state_dict(self) -> dict[str, Any]:
+        state = super().state_dict()
+        state["embedding"] = {"robot_ids": self.embedding.robot_ids, "vectors": self.embedding.vectors.data}
+        state["embedding_optimiser"] = self.embedding_optimiser.state_dict()
+        if self.adapted is not None:
+            state["adapted"] = {"robot_ids": self.adapted.robot_ids, "vectors": self.adapted.vectors.data}
+        return state
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        if state["embedding"]["robot_ids"] != self.embedding.robot_ids:
+            raise ValueError("hcp-i: the checkpoint's training robots differ from this env's pool")
+        self.embedding.vectors.data.copy_(state["embedding"]["vectors"])
+        self.embedding_optimiser.load_state_dict(state["embedding_optimiser"])
+        if "adapted" in state:
+            self.adapted = RobotEmbedding(state["adapted"]["robot_ids"], self.config.embedding_dim).to(self.device)
+            self.adapted.vectors.data.copy_(state["adapted"]["vectors"])
+
+
+class EmbeddingAgent:
+    """Acts for an embedding algorithm in `env`: the vector of the robot the env has loaded."""
+
+    def __init__(self, algorithm, env) -> None:
+        self.algorithm, self.env = algorithm, env
+
+    def act(self, observation) -> np.ndarray:
+        robot_id = self.env.unwrapped.robot_spec.robot_id
+        return self.algorithm._act_with(observation, self.algorithm.robot_vector(robot_id))

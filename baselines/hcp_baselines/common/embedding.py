@@ -1,0 +1,49 @@
+"""HCP-I's learned hardware vectors (reference section 3): one vector per robot, by robot id.
+
+The vectors start N(0, 1) and are trained by the algorithm's own gradient, concatenated to the
+state like any hardware vector. A robot the table does not hold gets the mean of its vectors,
+so that an HCP-I policy can still be run zero-shot; `adapt` gives new robots vectors of their
+own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+
+class RobotEmbedding(nn.Module):
+    def __init__(self, robot_ids: Sequence[str], dim: int, seed: int = 0) -> None:
+        super().__init__()
+        if len(set(robot_ids)) != len(robot_ids):
+            raise ValueError("robot ids must be distinct")
+        self.robot_ids = list(robot_ids)
+        self.rows = {robot_id: row for row, robot_id in enumerate(self.robot_ids)}
+        generator = torch.Generator().manual_seed(seed)
+        self.vectors = nn.Parameter(torch.randn(len(self.robot_ids), dim, generator=generator))
+
+    def __contains__(self, robot_id: str) -> bool:
+        return robot_id in self.rows
+
+    def row(self, robot_id: str) -> int:
+        if robot_id not in self.rows:
+            raise KeyError(f"robot {robot_id!r} has no learned vector (adapt to it first)")
+        return self.rows[robot_id]
+
+    def forward(self, rows: torch.Tensor) -> torch.Tensor:
+        """The vectors of `rows` (any integer tensor of row numbers)."""
+        return self.vectors[rows.long()]
+
+    def vector(self, robot_id: str) -> torch.Tensor:
+        """The robot's vector, or the mean vector for a robot the table does not hold."""
+        with torch.no_grad():
+            if robot_id in self.rows:
+                return self.vectors[self.rows[robot_id]].clone()
+            return self.vectors.mean(dim=0)
+
+
+def pool_robot_ids(env) -> list[str]:
+    """The ids of the robots an env draws from (its training pool), in the pool's order."""
+    return [spec.robot_id for spec in env.unwrapped.pool.robots]

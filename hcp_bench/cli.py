@@ -194,7 +194,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     encode = robots.add_parser("encode", help="print a hardware encoding as JSON")
     encode.add_argument("file", help="a robot spec (.json) or a URDF file")
-    encode.add_argument("--kind", choices=("kinematic", "kinematic_world", "dynamics", "random"), default="kinematic")
+    kinds = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")
+    encode.add_argument("--kind", choices=kinds, default="kinematic")
     encode.add_argument("--ee-link", default="poi", help="end link of a URDF's chain (default: poi)")
     encode.add_argument("--tool", choices=TOOLS, default="gripper")
     encode.set_defaults(run=_robots_encode)

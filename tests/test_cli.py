@@ -26,7 +26,9 @@ def test_sample_writes_mjcf(tmp_path, capsys):
     assert model.njnt == model.nu == 6 and model.site("poi").id >= 0
 
 
-@pytest.mark.parametrize("kind,dim", [("kinematic", 48), ("kinematic_world", 48), ("dynamics", 28), ("random", 28)])
+@pytest.mark.parametrize(
+    "kind,dim", [("kinematic", 48), ("kinematic_world", 48), ("dynamics", 28), ("lengths", 10), ("random", 28)]
+)
 def test_encode_a_spec(tmp_path, capsys, kind, dim):
     main(["robots", "sample", "--type", "I", "--out", str(tmp_path)])
     capsys.readouterr()

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -47,3 +48,15 @@ class RobotEmbedding(nn.Module):
 def pool_robot_ids(env) -> list[str]:
     """The ids of the robots an env draws from (its training pool), in the pool's order."""
     return [spec.robot_id for spec in env.unwrapped.pool.robots]
+
+
+class EmbeddingAgent:
+    """Acts for an embedding algorithm in `env` with the vector of the robot the env has loaded
+    (the algorithm's `robot_vector` and `_act_with`)."""
+
+    def __init__(self, algorithm, env) -> None:
+        self.algorithm, self.env = algorithm, env
+
+    def act(self, observation) -> np.ndarray:
+        robot_id = self.env.unwrapped.robot_spec.robot_id
+        return self.algorithm._act_with(observation, self.algorithm.robot_vector(robot_id))

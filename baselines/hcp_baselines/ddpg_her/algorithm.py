@@ -23,7 +23,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from hcp_baselines.common.embedding import RobotEmbedding, pool_robot_ids
+from hcp_baselines.common.embedding import EmbeddingAgent, RobotEmbedding, pool_robot_ids
 from hcp_baselines.common.her import Episode, ReplayBuffer, her_transitions
 from hcp_baselines.common.networks import Actor, Critic
 from hcp_bench.algorithms import ADAPT_MODES, Algorithm, Budget, Progress
@@ -60,6 +60,11 @@ EPISODE_STEPS = 200
 """Steps per episode of the manipulator tasks, when the env does not say."""
 
 
+def adam(parameters, **settings) -> torch.optim.Adam:
+    """Adam with its fused kernel (one call per step for all parameters; the same update)."""
+    return torch.optim.Adam(parameters, fused=True, **settings)
+
+
 class DdpgHer(Algorithm):
     """DDPG+HER without hardware input (the reference's `DDPG+HER` row)."""
 
@@ -92,10 +97,12 @@ class DdpgHer(Algorithm):
         self.critic_target = Critic(inputs, self.action_dim, config.hidden).to(device)
         self.actor_target.load_state_dict(self.actor.state_dict())
         self.critic_target.load_state_dict(self.critic.state_dict())
-        self.actor_optimiser = torch.optim.Adam(self.actor.parameters(), lr=config.actor_lr)
-        self.critic_optimiser = torch.optim.Adam(
+        self.actor_optimiser = adam(self.actor.parameters(), lr=config.actor_lr)
+        self.critic_optimiser = adam(
             self.critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay
         )
+        self._online = [*self.actor.parameters(), *self.critic.parameters()]
+        self._targets = [*self.actor_target.parameters(), *self.critic_target.parameters()]
         self.buffer = ReplayBuffer(config.buffer_size, self.state_dim, stored_dim, self.action_dim)
         self.episodes = 0
         self.steps = 0
@@ -222,15 +229,15 @@ class DdpgHer(Algorithm):
             self.critic_optimiser.step()
         if not train_networks:
             return critic_loss.item(), np.nan
+        self.critic.requires_grad_(False)  # the actor's loss needs no gradient for the critic's weights
         action = self.actor(frozen)
         actor_loss = -self.critic(frozen, action).mean() + self.config.action_l2 * (action**2).mean()
         self.actor_optimiser.zero_grad()
         actor_loss.backward()
+        self.critic.requires_grad_(True)
         self.actor_optimiser.step()
         with torch.no_grad():
-            for network, target_network in ((self.actor, self.actor_target), (self.critic, self.critic_target)):
-                for parameter, target_parameter in zip(network.parameters(), target_network.parameters()):
-                    target_parameter.mul_(1.0 - self.config.tau).add_(self.config.tau * parameter)
+            torch._foreach_lerp_(self._targets, self._online, self.config.tau)  # target += tau (online - target)
         return critic_loss.item(), actor_loss.item()
 
     # -- checkpoints ------------------------------------------------------------------------
@@ -323,7 +330,7 @@ class HcpI(DdpgHer):
     def __init__(self, config: HcpIConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
         super().__init__(config, env_factory, seed=seed, device=device)
         self.embedding = RobotEmbedding(pool_robot_ids(self.env), config.embedding_dim, seed).to(device)
-        self.embedding_optimiser = torch.optim.Adam(self.embedding.parameters(), lr=config.embedding_lr)
+        self.embedding_optimiser = adam(self.embedding.parameters(), lr=config.embedding_lr)
         self.adapted: RobotEmbedding | None = None
         """The vectors `adapt` fitted to new robots."""
         self._use_table(self.embedding, self.embedding_optimiser)
@@ -370,7 +377,7 @@ class HcpI(DdpgHer):
             self.buffer,
             ReplayBuffer(self.config.buffer_size, self.state_dim, 1, self.action_dim),
         )
-        self._use_table(self.adapted, torch.optim.Adam(self.adapted.parameters(), lr=self.config.embedding_lr))
+        self._use_table(self.adapted, adam(self.adapted.parameters(), lr=self.config.embedding_lr))
         try:
             for _ in range(episodes):
                 for robot in robots:
@@ -399,14 +406,3 @@ class HcpI(DdpgHer):
         if "adapted" in state:
             self.adapted = RobotEmbedding(state["adapted"]["robot_ids"], self.config.embedding_dim).to(self.device)
             self.adapted.vectors.data.copy_(state["adapted"]["vectors"])
-
-
-class EmbeddingAgent:
-    """Acts for an embedding algorithm in `env`: the vector of the robot the env has loaded."""
-
-    def __init__(self, algorithm, env) -> None:
-        self.algorithm, self.env = algorithm, env
-
-    def act(self, observation) -> np.ndarray:
-        robot_id = self.env.unwrapped.robot_spec.robot_id
-        return self.algorithm._act_with(observation, self.algorithm.robot_vector(robot_id))

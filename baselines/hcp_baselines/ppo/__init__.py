@@ -1,0 +1,1 @@
+"""PPO (SEED Alg. 2, Table 4) and its hardware-conditioned variants."""

@@ -1,0 +1,44 @@
+"""PPO's networks (reference section 4): policy and value MLPs of 128-128 SELU, a Gaussian
+policy with a state-independent log-std that starts at 0.
+
+Initialised as OpenAI Baselines' PPO2, which the authors' code built on: orthogonal weights
+with gain sqrt(2) in the hidden layers, 0.01 for the policy's mean and 1 for the value.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+
+def _mlp(inputs: int, hidden: Sequence[int], outputs: int, last_gain: float) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    width = inputs
+    for size in hidden:
+        layers += [_orthogonal(nn.Linear(width, size), np.sqrt(2)), nn.SELU()]
+        width = size
+    layers.append(_orthogonal(nn.Linear(width, outputs), last_gain))
+    return nn.Sequential(*layers)
+
+
+def _orthogonal(layer: nn.Linear, gain: float) -> nn.Linear:
+    nn.init.orthogonal_(layer.weight, gain)
+    nn.init.zeros_(layer.bias)
+    return layer
+
+
+class ActorCritic(nn.Module):
+    def __init__(self, inputs: int, actions: int, hidden: Sequence[int] = (128, 128)) -> None:
+        super().__init__()
+        self.policy = _mlp(inputs, hidden, actions, 0.01)
+        self.value = _mlp(inputs, hidden, 1, 1.0)
+        self.log_std = nn.Parameter(torch.zeros(actions))
+
+    def distribution(self, inputs: torch.Tensor) -> torch.distributions.Normal:
+        return torch.distributions.Normal(self.policy(inputs), self.log_std.exp())
+
+    def forward(self, inputs: torch.Tensor) -> tuple[torch.distributions.Normal, torch.Tensor]:
+        return self.distribution(inputs), self.value(inputs).squeeze(-1)

@@ -86,3 +86,51 @@ def test_the_variants_are_one_implementation_configured():
     assert {cls.hardware for cls in classes.values()} == {None, "kinematic", "kinematic+dynamics", "dynamics", "random"}
     assert all(cls.train is classes["ddpg-her"].train for cls in classes.values())
     assert classes["hcp-e"].preset("paper") == classes["ddpg-her"].preset("paper")
+
+
+def test_the_optimised_gradient_step_computes_the_textbook_ddpg_update():
+    """Fused Adam, one foreach target update and a critic without weight gradients in the
+    actor's step change the speed, not the update: replayed step by step in plain PyTorch
+    with the textbook (for-loop) Adam."""
+    import copy
+
+    hcp_e = get_algorithm("hcp-e")
+    algorithm = hcp_e(hcp_e.preset("smoke"), _factory, seed=2)
+    algorithm.train(Budget(episodes=1))
+    config = algorithm.config
+    actor, critic = copy.deepcopy(algorithm.actor), copy.deepcopy(algorithm.critic)
+    actor_target, critic_target = copy.deepcopy(algorithm.actor_target), copy.deepcopy(algorithm.critic_target)
+    actor_adam = torch.optim.Adam(actor.parameters(), lr=config.actor_lr, foreach=False)
+    critic_adam = torch.optim.Adam(
+        critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay, foreach=False
+    )
+    actor_adam.load_state_dict(copy.deepcopy(algorithm.actor_optimiser.state_dict()))
+    critic_adam.load_state_dict(copy.deepcopy(algorithm.critic_optimiser.state_dict()))
+    for _ in range(3):
+        state = algorithm.rng.bit_generator.state
+        batch = algorithm._batch()
+        algorithm.rng.bit_generator.state = state  # the step under test draws the same batch
+        algorithm._gradient_step()
+        inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], batch["hardware"]], dim=-1)
+        next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], batch["hardware"]], dim=-1)
+        with torch.no_grad():
+            target = batch["reward"] + config.gamma * (1 - batch["done"]) * critic_target(
+                next_inputs, actor_target(next_inputs)
+            )
+        critic_adam.zero_grad()
+        torch.nn.functional.mse_loss(critic(inputs, batch["action"]), target).backward()
+        critic_adam.step()
+        actor_adam.zero_grad()
+        (-critic(inputs, actor(inputs)).mean()).backward()
+        actor_adam.step()
+        with torch.no_grad():
+            for net, tgt in ((actor, actor_target), (critic, critic_target)):
+                for p, q in zip(net.parameters(), tgt.parameters()):
+                    q.mul_(1 - config.tau).add_(config.tau * p)
+    for mine, theirs in (
+        (algorithm.actor, actor),
+        (algorithm.critic, critic),
+        (algorithm.critic_target, critic_target),
+    ):
+        for a, b in zip(mine.parameters(), theirs.parameters()):
+            torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)

@@ -121,6 +121,59 @@ def _run(args: argparse.Namespace) -> None:
         raise UserError(str(error)) from error
 
 
+def _eval(args: argparse.Namespace) -> None:
+    from hcp_bench.algorithms import get_algorithm
+    from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
+    from hcp_bench.runner.evaluation import evaluation_env
+    from hcp_bench.runner.train import split_task
+
+    with reading_user_input():  # unknown algorithm or split, a missing or broken run directory
+        if args.run_dir is not None:
+            algorithm, info = load_run(args.run_dir, device=args.device)
+            if args.algo is not None and args.algo != info["algorithm"]:
+                raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
+            split = args.split or info["split"]
+            task = split_task(split, args.task or info["task"])
+        else:
+            if args.algo is None or args.split is None:
+                raise ValueError("give --run DIR, or --algo and --split for an algorithm that needs no training")
+            algorithm_class = get_algorithm(args.algo)
+            if algorithm_class.learns:
+                raise ValueError(f"{args.algo} learns: give the run directory of a trained one (--run DIR)")
+            split, task = args.split, split_task(args.split, args.task)
+
+            def factory(index: int = 0, cls=algorithm_class):
+                return evaluation_env(cls, split, pools_to_test(split)[0], task)
+
+            algorithm = algorithm_class(algorithm_class.preset("paper"), factory, seed=args.seed)
+        pools = args.pool.split(",") if args.pool else list(pools_to_test(split))
+        results = []
+        for pool in pools:
+            result = evaluate_pool(
+                algorithm,
+                split,
+                pool,
+                task,
+                trials=args.trials,
+                robots=args.robots,
+                seed=args.seed,
+                progress=None if args.json else _episode_progress(pool),
+            )
+            results.append(result)
+            if not args.json:
+                print(result.summary(), flush=True)
+    if args.json:
+        print(json.dumps({"algorithm": algorithm.name, "results": [r.to_dict() for r in results]}, indent=2))
+
+
+def _episode_progress(pool: str):
+    def report(done: int, total: int) -> None:
+        if done % 100 == 0 or done == total:
+            print(f"  {pool}: {done}/{total} episodes", file=sys.stderr, flush=True)
+
+    return report
+
+
 def _splits_list(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import list_splits, load_split
 
@@ -236,6 +289,21 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
     run.set_defaults(run=_run)
+
+    evaluate = commands.add_parser(
+        "eval", help="test a trained run, or a row that needs no training, with the paper's protocol"
+    )
+    evaluate.add_argument("--algo", help="the algorithm (oracle, zero-action, random need no --run)")
+    evaluate.add_argument("--run", dest="run_dir", help="a run directory written by `hcp-bench run`")
+    evaluate.add_argument("--split", help="the split whose pools to test (default: the run's)")
+    evaluate.add_argument("--task", help="the split's task, for splits with several")
+    evaluate.add_argument("--pool", help="pools, comma-separated (default: every test pool of the split)")
+    evaluate.add_argument("--trials", type=int, default=10, help="trials per pool (default: 10)")
+    evaluate.add_argument("--robots", type=int, default=100, help="robots per trial (default: 100)")
+    evaluate.add_argument("--seed", type=int, default=0, help="first reset seed (default: 0)")
+    evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
+    evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
+    evaluate.set_defaults(run=_eval)
 
     algos = commands.add_parser("algos", help="the registered algorithms (entry points)").add_subparsers(
         dest="action", required=True

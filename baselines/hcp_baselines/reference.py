@@ -18,6 +18,7 @@ class _Untrained(Algorithm):
     """Shared by the rows that learn nothing: training only counts, the action space is the env's."""
 
     presets = {"smoke": NoConfig(), "cpu": NoConfig(), "paper": NoConfig()}
+    learns = False
 
     def __init__(self, config: NoConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
         super().__init__(config, env_factory, seed=seed, device=device)

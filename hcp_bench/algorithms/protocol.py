@@ -87,6 +87,8 @@ class Algorithm(ABC):
     """One line: what the policy is given about the robot (shown by `hcp-bench algos list`)."""
     hardware: ClassVar[str | None] = None
     """The `HardwareObservation` kind its observations need, or None for none."""
+    learns: ClassVar[bool] = True
+    """False for the reference rows (oracle, zero-action, random): evaluated without training."""
     Config: ClassVar[type] = NoConfig
     presets: ClassVar[Mapping[str, Any]] = {}
     """Named configs: `paper` (the reference's settings), `cpu` (for two cores), `smoke` (seconds)."""

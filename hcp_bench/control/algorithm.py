@@ -18,6 +18,7 @@ class OracleAlgorithm(Algorithm):
     name = "oracle"
     conditions_on = "the true robot model and simulator state (model-based controller, no learning)"
     presets = {"smoke": NoConfig(), "cpu": NoConfig(), "paper": NoConfig()}
+    learns = False
 
     def train(self, budget: Budget, callback=None) -> None:
         """Nothing to learn."""

@@ -1,5 +1,19 @@
-"""Training runs: build an algorithm's envs from a split, train it within a budget, save it."""
+"""Training runs and their evaluation: build an algorithm's envs from a split, train it within
+a budget, save it, and test it with the paper's protocol."""
 
-from hcp_bench.runner.train import RunPlan, RunRequest, plan_run, run_training, training_env_factory
+from hcp_bench.runner.evaluation import PoolResult, TrialResult, evaluate_pool, pools_to_test, trial_robots
+from hcp_bench.runner.train import RunPlan, RunRequest, load_run, plan_run, run_training, training_env_factory
 
-__all__ = ["RunPlan", "RunRequest", "plan_run", "run_training", "training_env_factory"]
+__all__ = [
+    "PoolResult",
+    "RunPlan",
+    "RunRequest",
+    "TrialResult",
+    "evaluate_pool",
+    "load_run",
+    "plan_run",
+    "pools_to_test",
+    "run_training",
+    "training_env_factory",
+    "trial_robots",
+]

@@ -126,6 +126,23 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
     return directory
 
 
+def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, dict[str, Any]]:
+    """The trained algorithm of a run directory, and its `run.json`; a ValueError (or
+    FileNotFoundError) that says what is missing or wrong."""
+    directory = Path(directory)
+    info_path, checkpoint = directory / "run.json", directory / "checkpoint.pt"
+    if not info_path.is_file() or not checkpoint.is_file():
+        raise FileNotFoundError(f"{directory} is not a run directory (it needs run.json and checkpoint.pt)")
+    try:
+        info = json.loads(info_path.read_text())
+        name, split, task = info["algorithm"], info["split"], info["task"]
+    except (json.JSONDecodeError, KeyError, TypeError) as error:
+        raise ValueError(f"{info_path} is not a readable run description ({error})") from error
+    algorithm_class = get_algorithm(name)
+    factory = training_env_factory(algorithm_class, split, task, info.get("pool", "train"))
+    return algorithm_class.load(checkpoint, factory, device=resolve_device(device)), info
+
+
 def _provenance(request: RunRequest, algorithm_class, config, task: str, device: str) -> dict[str, Any]:
     import hcp_bench
     from hcp_bench.algorithms import registrations

@@ -10,8 +10,9 @@ The actors run in `workers` processes (`hcp_baselines.ppo.rollout`).
 Variants: `ppo-dyn` (the true link lengths and dynamics as input) and `hcp-i-ppo` (a learned
 32-number vector per training robot, trained by the same loss; `adapt` fits new robots).
 
-`paper` is Table 4. `cpu` equals it but for `workers` (which changes where the actors run,
-not what they compute). `smoke` is seconds long.
+`paper` is Table 4. `cpu` changes the update schedule for million-step budgets (`CPU_CHANGES`,
+with the measurement in docs/algorithms.md). `smoke` is seconds long. `workers` changes
+where the actors run, not what they compute.
 """
 
 from __future__ import annotations
@@ -52,6 +53,12 @@ class PpoConfig:
 
 
 PAPER = PpoConfig()
+CPU_CHANGES = dict(rollout_steps=256, minibatch=64, epochs=10, lr=3e-4, entropy_coef=0.0)
+"""`cpu`: Stable-Baselines3's default PPO schedule (2,048 samples per update, minibatches of 64,
+10 epochs, lr 3e-4, no entropy bonus) on Table 4's networks, 8 actors, gamma and GAE: 16 times
+the updates per sample at 3 times the step size, for budgets of 1 M steps rather than the
+paper's hundreds of millions (measured in docs/algorithms.md)."""
+CPU = dataclasses.replace(PAPER, **CPU_CHANGES)
 
 
 class Ppo(Algorithm):
@@ -63,7 +70,7 @@ class Ppo(Algorithm):
     Config = PpoConfig
     presets = {
         "paper": PAPER,
-        "cpu": PAPER,
+        "cpu": CPU,
         "smoke": dataclasses.replace(PAPER, actors=2, rollout_steps=64, minibatch=32, epochs=2, workers=1),
     }
 
@@ -268,7 +275,7 @@ class HcpIPpo(Ppo):
     Config = HcpIPpoConfig
     presets = {
         "paper": HcpIPpoConfig(),
-        "cpu": HcpIPpoConfig(),
+        "cpu": HcpIPpoConfig(**CPU_CHANGES),
         "smoke": HcpIPpoConfig(actors=2, rollout_steps=64, minibatch=32, epochs=2, workers=1),
     }
 

@@ -1,0 +1,149 @@
+"""The paper's test protocol (SEED Fig. 9): trials of robots from a split's pool, mean +- std.
+
+A pool is evaluated in `trials` trials of `robots` robots each. The robots of trial k are the
+pool's robots k * robots ... (k + 1) * robots - 1 in the pool's frozen order (wrapping round a
+pool smaller than trials x robots), forced by id at each reset, so that a result does not
+depend on how the env would have drawn them, and each result names its robots. Episode j of
+trial k starts from reset seed `seed + k * robots + j`: the same start and goal for every
+algorithm. Manipulator episodes run in evaluation mode (an episode ends at its first success);
+hopper episodes run up to `HOPPER_TEST_STEPS` steps, as the paper tests them.
+
+The score of a trial is its success rate (manipulators) or its mean return (hopper); a pool's
+result is the mean and standard deviation (population, numpy's default) of its trials' scores,
+with the mean final distance to the goal (manipulators), distance travelled (hopper) and the
+mean episode length.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from hcp_bench.algorithms import Algorithm
+from hcp_bench.envs.tasks import get_task
+from hcp_bench.robots.splits import load_split
+
+HOPPER_TEST_STEPS = 2048
+"""Steps of a test episode on the hopper (SEED B.2); training episodes stop at 1000."""
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    robots: tuple[str, ...]
+    score: float
+    """Success rate (manipulators) or mean return (hopper)."""
+    distance: float
+    """Mean final distance to the goal (m; manipulators) or distance travelled (m; hopper)."""
+    length: float
+    """Mean episode length (steps)."""
+
+
+@dataclass(frozen=True)
+class PoolResult:
+    split: str
+    pool: str
+    task: str
+    metric: str
+    """`success` or `return`."""
+    seed: int
+    trials: tuple[TrialResult, ...]
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean([trial.score for trial in self.trials]))
+
+    @property
+    def std(self) -> float:
+        return float(np.std([trial.score for trial in self.trials]))
+
+    def summary(self) -> str:
+        trials, robots = len(self.trials), len(self.trials[0].robots)
+        distance = float(np.mean([t.distance for t in self.trials]))
+        length = float(np.mean([t.length for t in self.trials]))
+        if self.metric == "success":
+            score = f"success {100 * self.mean:.1f} +- {100 * self.std:.1f} %"
+            where = f"final distance {distance:.3f} m"
+        else:
+            score = f"return {self.mean:.1f} +- {self.std:.1f}"
+            where = f"travelled {distance:.2f} m"
+        return f"{self.pool}: {score} ({trials} trials x {robots} robots), {where}, length {length:.0f}"
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data.update(mean=self.mean, std=self.std)
+        return data
+
+
+def trial_robots(split: str, pool: str, trials: int, robots: int) -> list[tuple[str, ...]]:
+    """The robot ids of each trial: consecutive blocks of the pool's frozen order."""
+    if trials < 1 or robots < 1:
+        raise ValueError(f"trials and robots must be at least 1, got {trials} and {robots}")
+    ids = [spec.robot_id for spec in load_split(split).robots(pool)]
+    return [tuple(ids[(k * robots + j) % len(ids)] for j in range(robots)) for k in range(trials)]
+
+
+def evaluation_env(algorithm_class: type[Algorithm], split: str, pool: str, task: str):
+    """The task's env on `pool` for testing, with the hardware the algorithm needs."""
+    definition = get_task(task)
+    if definition.family == "hopper":
+        env = definition.make(split=split, pool=pool, max_episode_steps=HOPPER_TEST_STEPS)
+    else:
+        env = definition.make(split=split, pool=pool, mode="eval")
+    if algorithm_class.hardware is not None:
+        from hcp_bench.wrappers import HardwareObservation
+
+        env = HardwareObservation(env, algorithm_class.hardware)
+    return env
+
+
+def pools_to_test(split: str) -> tuple[str, ...]:
+    """The split's test pools (the held-out type first, then each training type's unseen robots)."""
+    return tuple(pool for pool in load_split(split).pools if pool.startswith("test"))
+
+
+def evaluate_pool(
+    algorithm: Algorithm,
+    split: str,
+    pool: str,
+    task: str,
+    *,
+    trials: int = 10,
+    robots: int = 100,
+    seed: int = 0,
+    progress: Callable[[int, int], None] | None = None,
+) -> PoolResult:
+    """Runs the protocol on `pool` with `algorithm`'s deterministic agent.
+
+    `progress(done, total)` is called after each episode.
+    """
+    if pool not in load_split(split).pools:
+        raise ValueError(f"split {split!r} has pools {list(load_split(split).pools)}, not {pool!r}")
+    blocks = trial_robots(split, pool, trials, robots)
+    env = evaluation_env(type(algorithm), split, pool, task)
+    hopper = get_task(task).family == "hopper"
+    agent = algorithm.agent(env)
+    results, done = [], 0
+    try:
+        for k, block in enumerate(blocks):
+            scores, distances, lengths = [], [], []
+            for j, robot_id in enumerate(block):
+                observation, info = env.reset(seed=seed + k * robots + j, options={"robot": robot_id})
+                start, total, steps, finished = info.get("x_position", 0.0), 0.0, 0, False
+                while not finished:
+                    observation, reward, terminated, truncated, info = env.step(agent.act(observation))
+                    total, steps, finished = total + float(reward), steps + 1, terminated or truncated
+                scores.append(total if hopper else float(info["is_success"]))
+                distances.append(info["x_position"] - start if hopper else info["distance"])
+                lengths.append(steps)
+                done += 1
+                if progress is not None:
+                    progress(done, trials * robots)
+            results.append(
+                TrialResult(block, float(np.mean(scores)), float(np.mean(distances)), float(np.mean(lengths)))
+            )
+    finally:
+        env.close()
+    return PoolResult(split, pool, task, "return" if hopper else "success", seed, tuple(results))

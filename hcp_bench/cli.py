@@ -99,8 +99,18 @@ def _algos_list(args: argparse.Namespace) -> None:
 
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
-    from hcp_bench.runner import RunRequest, plan_run, run_training
+    from hcp_bench.runner import RunRequest, plan_run, resume, run_training
+    from hcp_bench.runner.train import CannotRun
 
+    if args.resume is not None:
+        with reading_user_input():  # a missing or broken run directory
+            try:
+                resume(args.resume)
+            except FileExistsError as error:
+                raise UserError(str(error)) from error
+        return
+    if args.algo is None or args.split is None:
+        raise UserError("give --algo and --split, or --resume DIR")
     with reading_user_input():  # an unknown algorithm, split, task or preset; a bad budget
         budget = Budget(episodes=args.episodes) if args.episodes is not None else None
         budget = Budget(steps=args.steps) if args.steps is not None else budget
@@ -117,7 +127,7 @@ def _run(args: argparse.Namespace) -> None:
         plan = plan_run(request)
     try:
         run_training(plan)
-    except FileExistsError as error:
+    except (FileExistsError, CannotRun) as error:
         raise UserError(str(error)) from error
 
 
@@ -278,8 +288,9 @@ def build_parser() -> argparse.ArgumentParser:
     bank.add_parser("verify", help="check the bank's hash and that every split resolves").set_defaults(run=_bank_verify)
 
     run = commands.add_parser("run", help="train a registered algorithm on a split's training pool and save it")
-    run.add_argument("--algo", required=True, help="a registered algorithm (hcp-bench algos list)")
-    run.add_argument("--split", required=True, help="a split (hcp-bench splits list)")
+    run.add_argument("--algo", help="a registered algorithm (hcp-bench algos list)")
+    run.add_argument("--split", help="a split (hcp-bench splits list)")
+    run.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its last checkpoint")
     run.add_argument("--task", help="the split's task, for splits with several (dynamics-only, novel)")
     run.add_argument("--preset", choices=("smoke", "cpu", "paper"), default="smoke")
     budget = run.add_mutually_exclusive_group()

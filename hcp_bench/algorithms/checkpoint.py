@@ -36,7 +36,10 @@ def read_checkpoint(path: str | Path, algorithm: str) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no checkpoint at {path}")
-    payload = torch.load(path, map_location="cpu", weights_only=True)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # truncated, corrupt, or not a torch file: unpickling fails in many ways
+        raise ValueError(f"{path} cannot be read ({type(error).__name__}: {error})") from error
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ValueError(f"{path} is not an hcp-bench checkpoint (format {FORMAT})")
     if payload["algorithm"] != algorithm:

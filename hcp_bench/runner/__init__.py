@@ -2,7 +2,15 @@
 a budget, save it, and test it with the paper's protocol."""
 
 from hcp_bench.runner.evaluation import PoolResult, TrialResult, evaluate_pool, pools_to_test, trial_robots
-from hcp_bench.runner.train import RunPlan, RunRequest, load_run, plan_run, run_training, training_env_factory
+from hcp_bench.runner.train import (
+    RunPlan,
+    RunRequest,
+    load_run,
+    plan_run,
+    resume,
+    run_training,
+    training_env_factory,
+)
 
 __all__ = [
     "PoolResult",
@@ -12,6 +20,7 @@ __all__ = [
     "evaluate_pool",
     "load_run",
     "plan_run",
+    "resume",
     "pools_to_test",
     "run_training",
     "training_env_factory",

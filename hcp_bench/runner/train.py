@@ -1,14 +1,25 @@
-"""`hcp-bench run`: train a registered algorithm on a split's training pool and save it.
+"""`hcp-bench run`: train a registered algorithm on a split's training pool, validate it as it
+goes, test it with the paper's protocol at the end, and resume it when it was interrupted.
 
-The run directory (`OUT/ALGO-SPLIT-seedN/`) gets `run.json` (what was run: the algorithm,
-preset and resolved config, the split and the hashes of its manifest and robot bank, the
-task, seed, budget and versions) and `checkpoint.pt`. The runner issue adds evaluation,
-leaderboard rows and resuming; until then an existing run directory is refused rather than
-overwritten.
+The run directory (`OUT/ALGO-SPLIT-seedN/`) holds:
+- `run.json`: what was run (the algorithm, its distribution and version, preset and resolved
+  config, the split and the hashes of its manifest and robot bank, task, seed, budget, the
+  protocol's sizes, device, versions, git commit and command line);
+- `progress.csv`: a row every `every` episodes (or steps): episodes, env steps, wall seconds,
+  and the deterministic policy's validation score on the split's `val` pool (success rate,
+  or mean return on the hopper) over `val_robots` robots;
+- `checkpoint.pt`: the algorithm's state after the last row;
+- `evaluation.json`: the final test on every test pool of the split (`test_trials` trials of
+  `test_robots` robots, `hcp_bench.runner.evaluation`), written when training has finished.
+
+Every file is written atomically. `resume(directory)` continues from the checkpoint; rows of
+`progress.csv` written after it (by a run killed between the two writes) are dropped, so the
+curve and the checkpoint always agree.
 """
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import json
 import platform
@@ -19,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
+from hcp_bench.algorithms import Algorithm, Budget, get_algorithm
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import get_task
 from hcp_bench.files import atomic_path
@@ -28,6 +39,32 @@ from hcp_bench.robots.splits import load_split, split_sha256
 PRESETS = ("smoke", "cpu", "paper")
 DEFAULT_BUDGET = Budget(episodes=10)
 """What `run` trains for when neither --episodes nor --steps is given (a smoke-sized run)."""
+
+
+class CannotRun(ValueError):
+    """The algorithm cannot be built on the task's env (raised before anything is written)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class Protocol:
+    """How often and on how many robots a run is validated, and how it is tested at the end."""
+
+    every_episodes: int
+    every_steps: int
+    val_robots: int
+    test_trials: int
+    test_robots: int
+
+
+PROTOCOLS = {
+    "smoke": Protocol(every_episodes=5, every_steps=2_048, val_robots=2, test_trials=1, test_robots=2),
+    "cpu": Protocol(every_episodes=500, every_steps=49_152, val_robots=100, test_trials=10, test_robots=100),
+    "paper": Protocol(every_episodes=500, every_steps=49_152, val_robots=100, test_trials=10, test_robots=100),
+}
+"""Per preset; `cpu` and `paper` test with the paper's 10 trials of 100 robots."""
+VALIDATION_SEED = 1_000_000
+"""First reset seed of a validation (the final test starts at 0)."""
+PROGRESS_FIELDS = ("episodes", "steps", "wall_seconds", "val_score", "val_metric")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -43,10 +80,16 @@ class RunRequest:
     task: str | None = None
     """The split's task; needed only for splits with several (`dynamics-only`, `novel`)."""
     device: str = "auto"
+    protocol: Protocol | None = None
+    """None: the preset's (`PROTOCOLS`)."""
 
     @property
     def directory(self) -> Path:
         return Path(self.out) / f"{self.algorithm}-{self.split}-seed{self.seed}"
+
+    @property
+    def sizes(self) -> Protocol:
+        return self.protocol or PROTOCOLS[self.preset]
 
 
 def split_task(split: str, task: str | None) -> str:
@@ -104,42 +147,160 @@ def plan_run(request: RunRequest) -> RunPlan:
 
 
 def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = print) -> Path:
-    """Trains and saves as the request (or its plan) says; the run directory."""
+    """Trains, validates and tests as the request (or its plan) says; the run directory."""
     plan = run if isinstance(run, RunPlan) else plan_run(run)
-    request, algorithm_class, config, task = plan.request, plan.algorithm_class, plan.config, plan.task
+    request = plan.request
     directory = request.directory
-    if (directory / "checkpoint.pt").exists():
-        raise FileExistsError(f"{directory} already holds a run; choose another --out or --seed, or remove it")
-    factory = training_env_factory(algorithm_class, request.split, task)
+    if (directory / "run.json").exists():
+        raise FileExistsError(
+            f"{directory} already holds a run; resume it with --resume {directory}, or choose another --out or --seed"
+        )
+    factory = training_env_factory(plan.algorithm_class, request.split, plan.task)
     device = resolve_device(request.device)
-    algorithm = algorithm_class(config, factory, seed=request.seed, device=device)
-    _write_json(directory / "run.json", _provenance(request, algorithm_class, config, task, device))
-    started = time.perf_counter()
+    try:
+        algorithm = plan.algorithm_class(plan.config, factory, seed=request.seed, device=device)
+    except ValueError as error:  # the algorithm refuses the task's env (DDPG+HER on the hopper)
+        raise CannotRun(f"{request.algorithm} cannot train on {plan.task}: {error}") from error
+    write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
+    return _continue(algorithm, plan, directory, rows=[], report=report)
 
-    def progress(update: Progress) -> None:
-        metrics = " ".join(f"{name} {value:.3g}" for name, value in update.metrics.items())
-        report(f"episode {update.episodes} step {update.steps} {metrics}".rstrip())
 
-    algorithm.train(request.budget, progress)
-    path = algorithm.save(directory / "checkpoint.pt")
-    report(f"saved {path} after {time.perf_counter() - started:.1f} s")
+def resume(directory: str | Path, report: Callable[[str], None] = print) -> Path:
+    """Continues the run in `directory` from its last checkpoint to its budget, then tests it.
+
+    A run killed before its first checkpoint starts again from the beginning."""
+    directory = Path(directory)
+    plan = plan_run(_request_of(info_of(directory), directory))
+    if (directory / "evaluation.json").exists():
+        raise FileExistsError(f"{directory} has finished (its evaluation.json is written); nothing to resume")
+    if (directory / "checkpoint.pt").exists() or not plan.algorithm_class.learns:
+        algorithm, _ = load_run(directory, device=plan.request.device)
+    else:
+        factory = training_env_factory(plan.algorithm_class, plan.request.split, plan.task)
+        algorithm = plan.algorithm_class(
+            plan.config, factory, seed=plan.request.seed, device=resolve_device(plan.request.device)
+        )
+    episodes, steps = getattr(algorithm, "episodes", 0), getattr(algorithm, "steps", 0)
+    rows = [row for row in read_progress(directory) if int(row["episodes"]) <= episodes and int(row["steps"]) <= steps]
+    write_progress(directory, rows)  # the curve agrees with the checkpoint from here on
+    report(f"resuming {directory} at episode {episodes}, step {steps}")
+    return _continue(algorithm, plan, directory, rows, report)
+
+
+def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[dict], report) -> Path:
+    from hcp_bench.runner.evaluation import evaluate_pool, pools_to_test
+
+    request, sizes = plan.request, plan.request.sizes
+    by_steps = request.budget.steps is not None
+    target = request.budget.steps if by_steps else request.budget.episodes
+    every = sizes.every_steps if by_steps else sizes.every_episodes
+    elapsed = float(rows[-1]["wall_seconds"]) if rows else 0.0
+    started = time.perf_counter() - elapsed
+
+    def done() -> int:
+        return getattr(algorithm, "steps" if by_steps else "episodes", 0)
+
+    while algorithm.learns and done() < target:
+        chunk = min(every, target - done())
+        algorithm.train(Budget(steps=chunk) if by_steps else Budget(episodes=chunk))
+        validation = evaluate_pool(
+            algorithm, request.split, "val", plan.task, trials=1, robots=sizes.val_robots, seed=VALIDATION_SEED
+        )
+        algorithm.save(directory / "checkpoint.pt")
+        wall = time.perf_counter() - started
+        rows.append(
+            {
+                "episodes": getattr(algorithm, "episodes", 0),
+                "steps": getattr(algorithm, "steps", 0),
+                "wall_seconds": f"{wall:.1f}",
+                "val_score": f"{validation.mean:.6g}",
+                "val_metric": validation.metric,
+            }
+        )
+        write_progress(directory, rows)
+        left = wall / max(done(), 1) * (target - done())
+        unit = "steps" if by_steps else "episodes"
+        report(
+            f"{unit} {done()}/{target}  val {validation.metric} {_score(validation)}  "
+            f"{wall / 60:.1f} min, about {left / 60:.1f} min left"
+        )
+    algorithm.save(directory / "checkpoint.pt")
+    results = [
+        evaluate_pool(algorithm, request.split, pool, plan.task, trials=sizes.test_trials, robots=sizes.test_robots)
+        for pool in pools_to_test(request.split)
+    ]
+    write_json(
+        directory / "evaluation.json", {"algorithm": request.algorithm, "results": [r.to_dict() for r in results]}
+    )
+    for result in results:
+        report(result.summary())
+    report(f"finished {directory} in {(time.perf_counter() - started) / 60:.1f} min")
     return directory
 
 
-def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, dict[str, Any]]:
-    """The trained algorithm of a run directory, and its `run.json`; a ValueError (or
-    FileNotFoundError) that says what is missing or wrong."""
-    directory = Path(directory)
-    info_path, checkpoint = directory / "run.json", directory / "checkpoint.pt"
-    if not info_path.is_file() or not checkpoint.is_file():
-        raise FileNotFoundError(f"{directory} is not a run directory (it needs run.json and checkpoint.pt)")
+def _score(result) -> str:
+    return f"{100 * result.mean:.1f} %" if result.metric == "success" else f"{result.mean:.1f}"
+
+
+def info_of(directory: Path) -> dict[str, Any]:
+    """The run's `run.json`; a ValueError or FileNotFoundError that says what is wrong."""
+    path = Path(directory) / "run.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"{directory} is not a run directory (it has no run.json)")
     try:
-        info = json.loads(info_path.read_text())
-        name, split, task = info["algorithm"], info["split"], info["task"]
-    except (json.JSONDecodeError, KeyError, TypeError) as error:
-        raise ValueError(f"{info_path} is not a readable run description ({error})") from error
-    algorithm_class = get_algorithm(name)
-    factory = training_env_factory(algorithm_class, split, task, info.get("pool", "train"))
+        info = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{path} is not readable JSON ({error})") from error
+    missing = {"algorithm", "split", "task", "preset", "seed", "budget"} - set(info)
+    if missing:
+        raise ValueError(f"{path} lacks {sorted(missing)}")
+    return info
+
+
+def _request_of(info: dict[str, Any], directory: Path) -> RunRequest:
+    """The request a run directory was made by (its `run.json`)."""
+    budget = info["budget"]
+    return RunRequest(
+        algorithm=info["algorithm"],
+        split=info["split"],
+        preset=info["preset"],
+        budget=Budget(episodes=budget.get("episodes"), steps=budget.get("steps")),
+        seed=int(info["seed"]),
+        out=Path(directory).parent,
+        task=info["task"],
+        device=info.get("requested_device", "auto"),
+        protocol=Protocol(**info["protocol"]) if "protocol" in info else None,
+    )
+
+
+def read_progress(directory: Path) -> list[dict[str, str]]:
+    path = Path(directory) / "progress.csv"
+    if not path.exists():
+        return []
+    with path.open(newline="") as stream:
+        return list(csv.DictReader(stream))
+
+
+def write_progress(directory: Path, rows: list[dict]) -> None:
+    """Rewrites `progress.csv` whole, atomically: a killed run never leaves half a row."""
+    with atomic_path(Path(directory) / "progress.csv") as temporary:
+        with temporary.open("w", newline="") as stream:
+            writer = csv.DictWriter(stream, fieldnames=PROGRESS_FIELDS)
+            writer.writeheader()
+            writer.writerows(rows)
+
+
+def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, dict[str, Any]]:
+    """The trained algorithm of a run directory (from its last checkpoint), and its `run.json`;
+    a ValueError or FileNotFoundError that says what is missing or wrong."""
+    info = info_of(Path(directory))
+    checkpoint = Path(directory) / "checkpoint.pt"
+    algorithm_class = get_algorithm(info["algorithm"])
+    factory = training_env_factory(algorithm_class, info["split"], info["task"], info.get("pool", "train"))
+    if not checkpoint.is_file():
+        if algorithm_class.learns:
+            raise FileNotFoundError(f"{directory} has no checkpoint.pt yet (the run stopped before its first row)")
+        return algorithm_class(algorithm_class.preset(info["preset"]), factory, seed=int(info["seed"])), info
     return algorithm_class.load(checkpoint, factory, device=resolve_device(device)), info
 
 
@@ -163,6 +324,8 @@ def _provenance(request: RunRequest, algorithm_class, config, task: str, device:
         "hardware": algorithm_class.hardware,
         "seed": request.seed,
         "budget": dataclasses.asdict(request.budget),
+        "protocol": dataclasses.asdict(request.sizes),
+        "requested_device": request.device,
         "device": device,
         "hcp_bench_version": hcp_bench.__version__,
         "git_commit": _git_commit(),
@@ -200,6 +363,6 @@ def _package_versions() -> dict[str, str]:
     return versions
 
 
-def _write_json(path: Path, data: dict[str, Any]) -> None:
+def write_json(path: Path, data: dict[str, Any]) -> None:
     with atomic_path(path) as temporary:
         temporary.write_text(json.dumps(data, indent=2) + "\n")

@@ -23,7 +23,7 @@ def test_run_trains_and_saves_with_provenance(tmp_path, capsys):
     assert "pybullet" in run["packages"] and run["device"] in ("cpu", "cuda")
     zero = get_algorithm("zero-action")
     zero.load(directory / "checkpoint.pt", training_env_factory(zero, "reacher-E", "reacher"))
-    assert "saved" in capsys.readouterr().out
+    assert "finished" in capsys.readouterr().out
 
 
 def test_run_refuses_to_overwrite_a_run(tmp_path, capsys):
@@ -68,3 +68,92 @@ def test_the_env_factory_adds_the_hardware_the_algorithm_asks_for():
     assert observation["hardware"].shape == (48,)
     assert not info["robot_id"].startswith("E-")  # the training pool holds no type E
     env.close()
+
+
+def _progress(directory):
+    import csv
+
+    with (directory / "progress.csv").open() as stream:
+        return list(csv.DictReader(stream))
+
+
+def test_a_run_validates_as_it_goes_and_tests_every_pool_at_the_end(tmp_path, capsys):
+    argv = ["run", "--algo", "ddpg-her", "--split", "hopper", "--episodes", "1", "--out", str(tmp_path)]
+    assert main(argv) == 2  # DDPG+HER needs a goal env: the hopper is not one
+    capsys.readouterr()
+    argv = ["run", "--algo", "ppo", "--split", "hopper", "--steps", "4096", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    directory = tmp_path / "ppo-hopper-seed0"
+    rows = _progress(directory)
+    assert [int(row["steps"]) for row in rows] == [2048, 4096]  # every 2048 steps under `smoke`
+    assert all(row["val_metric"] == "return" and float(row["val_score"]) > 0 for row in rows)
+    evaluation = json.loads((directory / "evaluation.json").read_text())
+    assert [result["pool"] for result in evaluation["results"]] == ["test:hopper"]
+    assert json.loads((directory / "run.json").read_text())["protocol"]["test_trials"] == 1
+    assert "test:hopper: return" in capsys.readouterr().out
+
+
+def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
+    """Kills `hcp-bench run` at a random point after its first row, then resumes it."""
+    import random
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "runs"
+    command = [sys.executable, "-m", "hcp_bench", "run", "--algo", "ddpg-her", "--split", "reacher-E"]
+    process = subprocess.Popen([*command, "--episodes", "15", "--out", str(out)], stdout=subprocess.DEVNULL)
+    directory = out / "ddpg-her-reacher-E-seed0"
+    deadline = time.monotonic() + 300
+    while not (directory / "progress.csv").exists() and time.monotonic() < deadline and process.poll() is None:
+        time.sleep(0.2)
+    time.sleep(random.uniform(0.0, 8.0))
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    before = _progress(directory)
+    assert main(["run", "--resume", str(directory)]) == 0
+    rows = _progress(directory)
+    assert [int(row["episodes"]) for row in rows] == [5, 10, 15]
+    assert rows[: len(before)] == before  # the rows written before the kill are kept as they were
+    assert (directory / "evaluation.json").exists()
+    assert main(["run", "--resume", str(directory)]) == 2  # finished: nothing to resume
+
+
+def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, capsys):
+    from hcp_bench.runner.train import read_progress, write_progress
+
+    assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()  # as if killed before the test
+    rows = read_progress(directory)
+    write_progress(directory, [*rows, {**rows[-1], "episodes": "10", "steps": "2000"}])  # a row without checkpoint
+    assert main(["run", "--resume", str(directory)]) == 0
+    assert [row["episodes"] for row in read_progress(directory)] == ["5"]
+    assert "resuming" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "setup, message",
+    [
+        (lambda d: None, "is not a run directory"),
+        (lambda d: (d.mkdir(), (d / "run.json").write_text("{not json")), "is not readable JSON"),
+        (lambda d: (d.mkdir(), (d / "run.json").write_text("{}")), "lacks"),
+    ],
+)
+def test_resume_reports_a_missing_or_broken_run_directory_in_one_line(setup, message, tmp_path, capsys):
+    directory = tmp_path / "run"
+    setup(directory)
+    assert main(["run", "--resume", str(directory)]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_corrupt_checkpoint_is_one_line_and_left_as_it_is(tmp_path, capsys):
+    assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()
+    (directory / "checkpoint.pt").write_bytes(b"truncated")
+    capsys.readouterr()
+    assert main(["run", "--resume", str(directory)]) == 2
+    assert "cannot be read" in capsys.readouterr().err
+    assert (directory / "checkpoint.pt").read_bytes() == b"truncated"

@@ -19,6 +19,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+import gymnasium
 import numpy as np
 import torch
 from torch import nn
@@ -85,6 +86,12 @@ class DdpgHer(Algorithm):
         self.rng = np.random.default_rng(seed)
         self.env = env_factory(0)
         spaces = self.env.observation_space
+        if not isinstance(spaces, gymnasium.spaces.Dict) or "desired_goal" not in spaces.spaces:
+            self.env.close()
+            raise ValueError(
+                f"{self.name} needs a goal env (a Dict observation with desired_goal), as the "
+                "manipulator tasks are; for the hopper use ppo"
+            )
         self.state_dim = spaces["observation"].shape[0]
         self.hardware_dim, stored_dim = self._hardware_sizes(spaces)
         self.action_dim = self.env.action_space.shape[0]

@@ -100,7 +100,7 @@ def _algos_list(args: argparse.Namespace) -> None:
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
     from hcp_bench.runner import RunRequest, plan_run, resume, run_training
-    from hcp_bench.runner.train import CannotRun
+    from hcp_bench.runner.train import PROTOCOLS, CannotRun
 
     if args.resume is not None:
         with reading_user_input():  # a missing or broken run directory
@@ -114,7 +114,12 @@ def _run(args: argparse.Namespace) -> None:
     with reading_user_input():  # an unknown algorithm, split, task or preset; a bad budget
         budget = Budget(episodes=args.episodes) if args.episodes is not None else None
         budget = Budget(steps=args.steps) if args.steps is not None else budget
+        if any(v is not None and v < 1 for v in (args.eval_every, args.val_robots)):
+            raise ValueError("--eval-every and --val-robots must be at least 1")
+        unit = "every_steps" if args.steps is not None else "every_episodes"
+        protocol = PROTOCOLS[args.preset].with_changes(**{unit: args.eval_every, "val_robots": args.val_robots})
         request = RunRequest(
+            protocol=protocol,
             algorithm=args.algo,
             split=args.split,
             preset=args.preset,
@@ -297,6 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
     budget.add_argument("--episodes", type=int, help="training episodes (default: 10)")
     budget.add_argument("--steps", type=int, help="training env steps")
     run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--eval-every", type=int, help="validate every N episodes (or steps); default: the preset's")
+    run.add_argument("--val-robots", type=int, help="robots of the val pool per validation; default: the preset's")
     run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
     run.set_defaults(run=_run)

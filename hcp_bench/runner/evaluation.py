@@ -6,7 +6,8 @@ pool smaller than trials x robots), forced by id at each reset, so that a result
 depend on how the env would have drawn them, and each result names its robots. Episode j of
 trial k starts from reset seed `seed + k * robots + j`: the same start and goal for every
 algorithm. Manipulator episodes run in evaluation mode (an episode ends at its first success);
-hopper episodes run up to `HOPPER_TEST_STEPS` steps, as the paper tests them.
+hopper episodes run up to `HOPPER_TEST_STEPS` steps, as the paper tests them (validation during
+training passes `hopper_steps=1000`, the training episodes' length).
 
 The score of a trial is its success rate (manipulators) or its mean return (hopper); a pool's
 result is the mean and standard deviation (population, numpy's default) of its trials' scores,
@@ -85,11 +86,13 @@ def trial_robots(split: str, pool: str, trials: int, robots: int) -> list[tuple[
     return [tuple(ids[(k * robots + j) % len(ids)] for j in range(robots)) for k in range(trials)]
 
 
-def evaluation_env(algorithm_class: type[Algorithm], split: str, pool: str, task: str):
+def evaluation_env(
+    algorithm_class: type[Algorithm], split: str, pool: str, task: str, hopper_steps: int = HOPPER_TEST_STEPS
+):
     """The task's env on `pool` for testing, with the hardware the algorithm needs."""
     definition = get_task(task)
     if definition.family == "hopper":
-        env = definition.make(split=split, pool=pool, max_episode_steps=HOPPER_TEST_STEPS)
+        env = definition.make(split=split, pool=pool, max_episode_steps=hopper_steps)
     else:
         env = definition.make(split=split, pool=pool, mode="eval")
     if algorithm_class.hardware is not None:
@@ -113,6 +116,7 @@ def evaluate_pool(
     trials: int = 10,
     robots: int = 100,
     seed: int = 0,
+    hopper_steps: int = HOPPER_TEST_STEPS,
     progress: Callable[[int, int], None] | None = None,
 ) -> PoolResult:
     """Runs the protocol on `pool` with `algorithm`'s deterministic agent.
@@ -122,7 +126,7 @@ def evaluate_pool(
     if pool not in load_split(split).pools:
         raise ValueError(f"split {split!r} has pools {list(load_split(split).pools)}, not {pool!r}")
     blocks = trial_robots(split, pool, trials, robots)
-    env = evaluation_env(type(algorithm), split, pool, task)
+    env = evaluation_env(type(algorithm), split, pool, task, hopper_steps)
     hopper = get_task(task).family == "hopper"
     agent = algorithm.agent(env)
     results, done = [], 0

@@ -55,13 +55,21 @@ class Protocol:
     test_trials: int
     test_robots: int
 
+    def with_changes(self, **changes: int | None) -> Protocol:
+        """This protocol with the fields given (not None) replaced."""
+        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
 
 PROTOCOLS = {
     "smoke": Protocol(every_episodes=5, every_steps=2_048, val_robots=2, test_trials=1, test_robots=2),
-    "cpu": Protocol(every_episodes=500, every_steps=49_152, val_robots=100, test_trials=10, test_robots=100),
-    "paper": Protocol(every_episodes=500, every_steps=49_152, val_robots=100, test_trials=10, test_robots=100),
+    "cpu": Protocol(every_episodes=500, every_steps=98_304, val_robots=50, test_trials=10, test_robots=100),
+    "paper": Protocol(every_episodes=500, every_steps=98_304, val_robots=50, test_trials=10, test_robots=100),
 }
-"""Per preset; `cpu` and `paper` test with the paper's 10 trials of 100 robots."""
+"""Per preset; `cpu` and `paper` test with the paper's 10 trials of 100 robots. Validating 50
+robots every 500 episodes costs a manipulator run at most 10 % more env steps; on the hopper
+(validation episodes of up to 1000 steps every 98,304 steps) up to half as many again."""
+VALIDATION_HOPPER_STEPS = 1000
+"""A validation episode on the hopper is as long as a training one; the final test's are 2048."""
 VALIDATION_SEED = 1_000_000
 """First reset seed of a validation (the final test starts at 0)."""
 PROGRESS_FIELDS = ("episodes", "steps", "wall_seconds", "val_score", "val_metric")
@@ -204,7 +212,14 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         chunk = min(every, target - done())
         algorithm.train(Budget(steps=chunk) if by_steps else Budget(episodes=chunk))
         validation = evaluate_pool(
-            algorithm, request.split, "val", plan.task, trials=1, robots=sizes.val_robots, seed=VALIDATION_SEED
+            algorithm,
+            request.split,
+            "val",
+            plan.task,
+            trials=1,
+            robots=sizes.val_robots,
+            seed=VALIDATION_SEED,
+            hopper_steps=VALIDATION_HOPPER_STEPS,
         )
         algorithm.save(directory / "checkpoint.pt")
         wall = time.perf_counter() - started

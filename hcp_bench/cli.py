@@ -172,6 +172,7 @@ def _eval(args: argparse.Namespace) -> None:
                 trials=args.trials,
                 robots=args.robots,
                 seed=args.seed,
+                hopper_steps=args.hopper_steps,
                 progress=None if args.json else _episode_progress(pool),
             )
             results.append(result)
@@ -319,6 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--trials", type=int, default=10, help="trials per pool (default: 10)")
     evaluate.add_argument("--robots", type=int, default=100, help="robots per trial (default: 100)")
     evaluate.add_argument("--seed", type=int, default=0, help="first reset seed (default: 0)")
+    evaluate.add_argument(
+        "--hopper-steps", type=int, default=2048, help="steps of a hopper episode (default: 2048, the paper's test)"
+    )
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
     evaluate.set_defaults(run=_eval)

@@ -190,6 +190,26 @@ def _episode_progress(pool: str):
     return report
 
 
+def _leaderboard_build(args: argparse.Namespace) -> None:
+    from hcp_bench.leaderboard import build
+
+    if not Path(args.runs).is_dir():
+        raise UserError(f"no runs directory at {args.runs}")
+    written = build(Path(args.runs), Path(args.out))
+    if not written:
+        print(f"no finished runs (with evaluation.json) under {args.runs}")
+    for task, path in sorted(written.items()):
+        print(f"{task}: {path}")
+
+
+def _leaderboard_export(args: argparse.Namespace) -> None:
+    from hcp_bench.leaderboard import export
+
+    with reading_user_input():  # an unknown task, a missing leaderboard
+        count = export(Path(args.boards), Path(args.csv), args.task, args.format)
+    print(f"{count} rows to {args.csv}")
+
+
 def _splits_list(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import list_splits, load_split
 
@@ -326,6 +346,20 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
     evaluate.set_defaults(run=_eval)
+
+    board = commands.add_parser("leaderboard", help="leaderboards from finished runs").add_subparsers(
+        dest="action", required=True
+    )
+    board_build = board.add_parser("build", help="collect finished runs into leaderboards/<task>.csv")
+    board_build.add_argument("--runs", default="runs", help="folder of run directories (default: runs)")
+    board_build.add_argument("--out", default="leaderboards", help="folder of the boards (default: leaderboards)")
+    board_build.set_defaults(run=_leaderboard_build)
+    board_export = board.add_parser("export", help="write the boards out as one CSV or a Markdown table")
+    board_export.add_argument("--csv", required=True, help="the file to write")
+    board_export.add_argument("--task", help="one task's board (default: all)")
+    board_export.add_argument("--format", choices=("csv", "md"), default="csv", help="default: csv")
+    board_export.add_argument("--boards", default="leaderboards", help="folder of the boards (default: leaderboards)")
+    board_export.set_defaults(run=_leaderboard_export)
 
     algos = commands.add_parser("algos", help="the registered algorithms (entry points)").add_subparsers(
         dest="action", required=True

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import datetime
 import json
 import platform
 import sys
@@ -244,8 +245,17 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         evaluate_pool(algorithm, request.split, pool, plan.task, trials=sizes.test_trials, robots=sizes.test_robots)
         for pool in pools_to_test(request.split)
     ]
+    training_seconds = float(rows[-1]["wall_seconds"]) if rows else 0.0
     write_json(
-        directory / "evaluation.json", {"algorithm": request.algorithm, "results": [r.to_dict() for r in results]}
+        directory / "evaluation.json",
+        {
+            "algorithm": request.algorithm,
+            "episodes": getattr(algorithm, "episodes", 0),
+            "steps": getattr(algorithm, "steps", 0),
+            "training_seconds": training_seconds,
+            "finished_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "results": [r.to_dict() for r in results],
+        },
     )
     for result in results:
         report(result.summary())

@@ -1,0 +1,254 @@
+"""Leaderboard rows from finished run directories: `hcp-bench leaderboard build`.
+
+A run directory counts once it has `evaluation.json` (written by `hcp-bench run` when its
+training and final test are done). Runs are grouped by (task, split, test pool, algorithm,
+preset, budget, config, protocol); each group is one row (`COLUMNS`, documented in
+docs/leaderboards.md):
+
+- `mean`, `std`: over every trial of every seed (success rates, or returns on the hopper),
+  as the paper reports a single model's 10 trials;
+- `iqm`, `iqm_low`, `iqm_high`: the interquartile mean of the seeds' scores (each seed's mean
+  over its trials) with a 95 % bootstrap interval over seeds (scipy, 2,000 resamples, seeded;
+  with one seed the interval is that seed's score). Stratified by pool: each row is one pool;
+- provenance: distribution and version, config, split and bank hashes, git commits, hardware,
+  finish date, and the command that reproduces the row.
+
+`build` writes `leaderboards/<task>.csv` for every task it found, under a lock, so that two
+builders (sweep workers finishing at once) run one after the other, and each file is
+replaced atomically.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import hashlib
+import json
+from collections import defaultdict
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hcp_bench.files import atomic_path
+
+COLUMNS = (
+    "task",
+    "split",
+    "pool",
+    "algorithm",
+    "distribution",
+    "distribution_version",
+    "preset",
+    "budget_episodes",
+    "budget_steps",
+    "seeds",
+    "seed_list",
+    "metric",
+    "mean",
+    "std",
+    "iqm",
+    "iqm_low",
+    "iqm_high",
+    "trials",
+    "robots",
+    "final_distance",
+    "episode_length",
+    "wall_seconds",
+    "hardware",
+    "config_sha256",
+    "split_sha256",
+    "bank_sha256",
+    "git_commit",
+    "date",
+    "command",
+)
+BOOTSTRAP_RESAMPLES = 2000
+
+
+def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, Any]]]:
+    """(directory, run.json, evaluation.json) of every finished run under `runs`, in name order."""
+    for evaluation_path in sorted(Path(runs).glob("**/evaluation.json")):
+        directory = evaluation_path.parent
+        run_path = directory / "run.json"
+        if not run_path.is_file():
+            continue
+        yield directory, json.loads(run_path.read_text()), json.loads(evaluation_path.read_text())
+
+
+def config_sha256(config: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()
+
+
+def interquartile_mean(scores: np.ndarray) -> float:
+    from scipy.stats import trim_mean
+
+    return float(trim_mean(scores, 0.25))
+
+
+def iqm_interval(scores: list[float], seed: int = 0) -> tuple[float, float, float]:
+    """The IQM of `scores` with a 95 % percentile bootstrap interval (the point itself for one score)."""
+    values = np.asarray(scores, dtype=float)
+    point = interquartile_mean(values)
+    if len(values) < 2 or np.ptp(values) == 0:
+        return point, point, point
+    from scipy.stats import bootstrap
+
+    result = bootstrap(
+        (values,),
+        interquartile_mean,
+        n_resamples=BOOTSTRAP_RESAMPLES,
+        confidence_level=0.95,
+        method="percentile",
+        rng=np.random.default_rng(seed),
+    )
+    return point, float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def leaderboard_rows(runs: Path) -> list[dict[str, Any]]:
+    """One row per (task, split, pool, algorithm, preset, budget, config, protocol)."""
+    groups: dict[tuple, list[tuple[dict, dict, dict]]] = defaultdict(list)
+    for _, run, evaluation in finished_runs(runs):
+        config_hash = config_sha256(run.get("config", {}))
+        budget = run.get("budget", {})
+        for result in evaluation["results"]:
+            key = (
+                run["task"],
+                run["split"],
+                result["pool"],
+                run["algorithm"],
+                run["preset"],
+                budget.get("episodes"),
+                budget.get("steps"),
+                config_hash,
+                len(result["trials"]),
+                len(result["trials"][0]["robots"]),
+            )
+            groups[key].append((run, evaluation, result))
+    return [_row(key, members) for key, members in sorted(groups.items(), key=lambda item: _sort_key(item[0]))]
+
+
+def _sort_key(key: tuple) -> tuple:
+    return tuple("" if value is None else str(value) for value in key)
+
+
+def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
+    task, split, pool, algorithm, preset, episodes, steps, config_hash, trials, robots = key
+    members = sorted(members, key=lambda member: member[0]["seed"])
+    trial_scores = [t["score"] for _, _, result in members for t in result["trials"]]
+    seed_scores = [float(np.mean([t["score"] for t in result["trials"]])) for _, _, result in members]
+    iqm, low, high = iqm_interval(seed_scores)
+    first = members[0][0]
+    seeds = [run["seed"] for run, _, _ in members]
+    commits = sorted({str(run.get("git_commit")) for run, _, _ in members})
+    return {
+        "task": task,
+        "split": split,
+        "pool": pool,
+        "algorithm": algorithm,
+        "distribution": first.get("distribution"),
+        "distribution_version": first.get("distribution_version"),
+        "preset": preset,
+        "budget_episodes": episodes,
+        "budget_steps": steps,
+        "seeds": len(seeds),
+        "seed_list": " ".join(str(seed) for seed in seeds),
+        "metric": members[0][2]["metric"],
+        "mean": round(float(np.mean(trial_scores)), 6),
+        "std": round(float(np.std(trial_scores)), 6),
+        "iqm": round(iqm, 6),
+        "iqm_low": round(low, 6),
+        "iqm_high": round(high, 6),
+        "trials": trials,
+        "robots": robots,
+        "final_distance": round(float(np.mean([t["distance"] for _, _, r in members for t in r["trials"]])), 6),
+        "episode_length": round(float(np.mean([t["length"] for _, _, r in members for t in r["trials"]])), 2),
+        "wall_seconds": round(float(np.mean([e.get("training_seconds", 0.0) for _, e, _ in members])), 1),
+        "hardware": first.get("hardware") or first.get("platform"),
+        "config_sha256": config_hash,
+        "split_sha256": first.get("split_sha256"),
+        "bank_sha256": first.get("bank_sha256"),
+        "git_commit": " ".join(commits),
+        "date": max(str(e.get("finished_at", "")) for _, e, _ in members),
+        "command": reproducing_command(first, seeds),
+    }
+
+
+def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
+    """The `hcp-bench run` line for each seed (N in the seeds listed)."""
+    budget = run.get("budget", {})
+    parts = ["hcp-bench run", f"--algo {run['algorithm']}", f"--split {run['split']}", f"--task {run['task']}"]
+    parts.append(f"--preset {run['preset']}")
+    if budget.get("episodes") is not None:
+        parts.append(f"--episodes {budget['episodes']}")
+    if budget.get("steps") is not None:
+        parts.append(f"--steps {budget['steps']}")
+    seed_list = sorted(seeds)
+    parts.append("--seed N" if len(seed_list) > 1 else f"--seed {seed_list[0]}")
+    command = " ".join(parts)
+    return f"{command} (N in {' '.join(map(str, seed_list))})" if len(seed_list) > 1 else command
+
+
+@contextmanager
+def locked(directory: Path) -> Iterator[None]:
+    """Holds an exclusive lock on `directory/.lock` (other builders wait)."""
+    directory.mkdir(parents=True, exist_ok=True)
+    with (directory / ".lock").open("w") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+def write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
+    with atomic_path(path) as temporary:
+        with temporary.open("w", newline="") as stream:
+            writer = csv.DictWriter(stream, fieldnames=COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+
+
+def build(runs: Path = Path("runs"), out: Path = Path("leaderboards")) -> dict[str, Path]:
+    """Writes `out/<task>.csv` from the finished runs under `runs`; task -> path.
+
+    A task's file keeps its rows of runs that are no longer under `runs` (committed reference
+    rows, runs made elsewhere): rows are merged by their key, the new run winning.
+    """
+    out = Path(out)
+    with locked(out):
+        by_task: dict[str, list[dict[str, Any]]] = defaultdict(list)
+        for row in leaderboard_rows(Path(runs)):
+            by_task[row["task"]].append(row)
+        written = {}
+        for task, rows in by_task.items():
+            path = out / f"{task}.csv"
+            merged = {_key(row): row for row in read_rows(path)}
+            merged.update({_key(row): row for row in rows})
+            write_rows(path, sorted(merged.values(), key=lambda row: _sort_key(_key(row))))
+            written[task] = path
+        return written
+
+
+def _key(row: dict[str, Any]) -> tuple:
+    fields = (
+        "split",
+        "pool",
+        "algorithm",
+        "preset",
+        "budget_episodes",
+        "budget_steps",
+        "config_sha256",
+        "trials",
+        "robots",
+    )
+    return tuple("" if row.get(field) is None else str(row.get(field)) for field in fields)
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    if not Path(path).is_file():
+        return []
+    with Path(path).open(newline="") as stream:
+        return list(csv.DictReader(stream))

@@ -1,0 +1,122 @@
+"""Leaderboards: one row per (split, pool, algorithm, budget, config), statistics that match an
+independent computation, provenance, merging under a lock, and export."""
+
+import csv
+import json
+import multiprocessing
+
+import numpy as np
+import pytest
+from scipy.stats import trim_mean
+
+from hcp_bench.cli import main
+from hcp_bench.leaderboard import COLUMNS, build, export, leaderboard_rows
+
+
+def _fake_run(root, name, seed, scores, config=None, algorithm="hcp-e", pool="test:E"):
+    """A finished run directory with the given trial scores on one pool."""
+    directory = root / name
+    directory.mkdir(parents=True)
+    run = {
+        "algorithm": algorithm,
+        "distribution": "hcp-bench",
+        "distribution_version": "0.1.0",
+        "preset": "cpu",
+        "config": config or {"actor_lr": 1e-4},
+        "split": "reacher-E",
+        "split_sha256": "s" * 64,
+        "bank_sha256": "b" * 64,
+        "task": "reacher",
+        "seed": seed,
+        "budget": {"episodes": 100, "steps": None},
+        "git_commit": "abc123",
+        "platform": "Linux-test",
+    }
+    trials = [
+        {"robots": [f"E-test-{k:04d}"], "score": s, "distance": 0.1, "length": 50.0} for k, s in enumerate(scores)
+    ]
+    evaluation = {
+        "algorithm": algorithm,
+        "training_seconds": 60.0 * (seed + 1),
+        "finished_at": f"2026-12-1{seed}T00:00:00+00:00",
+        "results": [{"pool": pool, "metric": "success", "trials": trials}],
+    }
+    (directory / "run.json").write_text(json.dumps(run))
+    (directory / "evaluation.json").write_text(json.dumps(evaluation))
+    return directory
+
+
+SEEDS = {0: [0.5, 0.6], 1: [0.7, 0.9], 2: [0.2, 0.4], 3: [0.8, 0.8]}
+
+
+def test_a_row_pools_the_seeds_trials_and_gives_the_iqm_with_its_interval(tmp_path):
+    for seed, scores in SEEDS.items():
+        _fake_run(tmp_path, f"hcp-e-seed{seed}", seed, scores)
+    _fake_run(tmp_path, "unfinished", 9, [1.0]).joinpath("evaluation.json").unlink()
+    (row,) = leaderboard_rows(tmp_path)
+    trials = [s for scores in SEEDS.values() for s in scores]
+    seed_means = [np.mean(scores) for scores in SEEDS.values()]
+    assert row["seeds"] == 4 and row["seed_list"] == "0 1 2 3"
+    assert row["mean"] == pytest.approx(np.mean(trials)) and row["std"] == pytest.approx(np.std(trials))
+    assert row["iqm"] == pytest.approx(trim_mean(seed_means, 0.25))
+    assert min(seed_means) - 1e-6 <= row["iqm_low"] <= row["iqm"] <= row["iqm_high"] <= max(seed_means) + 1e-6
+    assert row["wall_seconds"] == pytest.approx(150.0) and row["date"] == "2026-12-13T00:00:00+00:00"
+    assert row["command"].endswith("--episodes 100 --seed N (N in 0 1 2 3)")
+    assert set(row) == set(COLUMNS)
+
+
+def test_another_config_or_algorithm_is_another_row(tmp_path):
+    _fake_run(tmp_path, "a", 0, [0.5])
+    _fake_run(tmp_path, "b", 0, [0.5], config={"actor_lr": 1e-3})
+    _fake_run(tmp_path, "c", 0, [0.5], algorithm="ddpg-her")
+    rows = leaderboard_rows(tmp_path)
+    assert len(rows) == 3 and len({row["config_sha256"] for row in rows}) == 2
+
+
+def _build_many(runs, out, times):
+    for _ in range(times):
+        build(runs, out)
+
+
+def test_builders_at_once_never_corrupt_a_board_and_keep_each_others_rows(tmp_path):
+    first, second, out = tmp_path / "first", tmp_path / "second", tmp_path / "boards"
+    _fake_run(first, "x", 0, [0.5], algorithm="hcp-e")
+    _fake_run(second, "y", 0, [0.5], algorithm="ddpg-her")
+    context = multiprocessing.get_context("fork")
+    workers = [context.Process(target=_build_many, args=(runs, out, 15)) for runs in (first, second)]
+    for worker in workers:
+        worker.start()
+    for worker in workers:
+        worker.join(timeout=120)
+        assert worker.exitcode == 0
+    with (out / "reacher.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    assert sorted(row["algorithm"] for row in rows) == ["ddpg-her", "hcp-e"]
+    assert not list(out.glob("*.tmp"))
+
+
+def test_export_writes_csv_or_markdown_and_names_a_missing_board(tmp_path, capsys):
+    _fake_run(tmp_path / "runs", "a", 0, [0.25, 0.75])
+    assert main(["leaderboard", "build", "--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "boards")]) == 0
+    assert export(tmp_path / "boards", tmp_path / "all.csv") == 1
+    markdown_path = tmp_path / "board.md"
+    argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards"), "--csv", str(markdown_path)]
+    assert main([*argv, "--format", "md", "--task", "reacher"]) == 0
+    assert "| reacher-E | test:E | hcp-e | cpu | 100 episodes | 1 | 50.0 +- 25.0 % |" in markdown_path.read_text()
+    capsys.readouterr()
+    assert main([*argv, "--task", "hopper"]) == 2
+    assert "no leaderboard for task 'hopper'" in capsys.readouterr().err
+
+
+def test_a_real_run_becomes_a_row(tmp_path, capsys):
+    runs, boards = tmp_path / "runs", tmp_path / "boards"
+    for seed in ("0", "1"):
+        argv = ["run", "--algo", "zero-action", "--split", "hopper", "--steps", "1", "--seed", seed, "--out", str(runs)]
+        assert main(argv) == 0
+    assert main(["leaderboard", "build", "--runs", str(runs), "--out", str(boards)]) == 0
+    with (boards / "hopper.csv").open() as stream:
+        (row,) = list(csv.DictReader(stream))
+    evaluations = [json.loads((runs / f"zero-action-hopper-seed{s}" / "evaluation.json").read_text()) for s in (0, 1)]
+    assert float(row["mean"]) == pytest.approx(np.mean([e["results"][0]["mean"] for e in evaluations]), rel=1e-5)
+    assert row["metric"] == "return" and row["seeds"] == "2" and row["pool"] == "test:hopper"
+    assert row["split_sha256"] and row["git_commit"]

@@ -105,7 +105,7 @@ def _run(args: argparse.Namespace) -> None:
     if args.resume is not None:
         with reading_user_input():  # a missing or broken run directory
             try:
-                resume(args.resume)
+                resume(args.resume, bar=_show_bar(args))
             except FileExistsError as error:
                 raise UserError(str(error)) from error
         return
@@ -131,9 +131,14 @@ def _run(args: argparse.Namespace) -> None:
         )
         plan = plan_run(request)
     try:
-        run_training(plan)
+        run_training(plan, bar=_show_bar(args))
     except (FileExistsError, CannotRun) as error:
         raise UserError(str(error)) from error
+
+
+def _show_bar(args: argparse.Namespace) -> bool:
+    """A progress bar on a terminal; plain lines with --quiet or when stdout is not one."""
+    return not args.quiet and sys.stdout.isatty()
 
 
 def _eval(args: argparse.Namespace) -> None:
@@ -208,6 +213,28 @@ def _leaderboard_export(args: argparse.Namespace) -> None:
     with reading_user_input():  # an unknown task, a missing leaderboard
         count = export(Path(args.boards), Path(args.csv), args.task, args.format)
     print(f"{count} rows to {args.csv}")
+
+
+def _plot(args: argparse.Namespace) -> None:
+    from hcp_bench import plots
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".png":
+        raise UserError(f"--out {out}: plots are PNG files; name one ending in .png")
+    if not out.parent.is_dir():
+        raise UserError(f"--out {out}: no directory {out.parent}")
+    if not Path(args.runs).is_dir():
+        raise UserError(f"no runs directory at {args.runs}")
+    if args.kind != "damping" and args.split is None:
+        raise UserError(f"plot {args.kind} needs --split")
+    with reading_user_input():  # no matching runs
+        if args.kind == "curves":
+            path = plots.learning_curves(Path(args.runs), args.split, out)
+        elif args.kind == "zero-shot":
+            path = plots.zero_shot(Path(args.runs), args.split, out)
+        else:
+            path = plots.damping_violins(Path(args.runs), out)
+    print(path)
 
 
 def _splits_list(args: argparse.Namespace) -> None:
@@ -326,6 +353,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--eval-every", type=int, help="validate every N episodes (or steps); default: the preset's")
     run.add_argument("--val-robots", type=int, help="robots of the val pool per validation; default: the preset's")
     run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
+    run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
     run.set_defaults(run=_run)
 
@@ -360,6 +388,17 @@ def build_parser() -> argparse.ArgumentParser:
     board_export.add_argument("--format", choices=("csv", "md"), default="csv", help="default: csv")
     board_export.add_argument("--boards", default="leaderboards", help="folder of the boards (default: leaderboards)")
     board_export.set_defaults(run=_leaderboard_export)
+
+    plot = commands.add_parser("plot", help="PNG figures from finished runs")
+    plot.add_argument(
+        "kind",
+        choices=("curves", "zero-shot", "damping"),
+        help="learning curves, zero-shot success per test pool, or the damping-stress violins",
+    )
+    plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot)")
+    plot.add_argument("--runs", default="runs", help="folder of run directories (default: runs)")
+    plot.add_argument("--out", required=True, help="the PNG to write")
+    plot.set_defaults(run=_plot)
 
     algos = commands.add_parser("algos", help="the registered algorithms (entry points)").add_subparsers(
         dest="action", required=True

@@ -31,7 +31,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hcp_bench.algorithms import Algorithm, Budget, get_algorithm
+import numpy as np
+
+from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import get_task
 from hcp_bench.files import atomic_path
@@ -155,8 +157,11 @@ def plan_run(request: RunRequest) -> RunPlan:
     return RunPlan(request, algorithm_class, config, split_task(request.split, request.task))
 
 
-def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = print) -> Path:
-    """Trains, validates and tests as the request (or its plan) says; the run directory."""
+def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = print, bar: bool = False) -> Path:
+    """Trains, validates and tests as the request (or its plan) says; the run directory.
+
+    `report` gets a line per validation and per tested pool; `bar` adds a progress bar (tqdm)
+    of episodes or steps with the recent success or return and the time left."""
     plan = run if isinstance(run, RunPlan) else plan_run(run)
     request = plan.request
     directory = request.directory
@@ -171,10 +176,10 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
     except ValueError as error:  # the algorithm refuses the task's env (DDPG+HER on the hopper)
         raise CannotRun(f"{request.algorithm} cannot train on {plan.task}: {error}") from error
     write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
-    return _continue(algorithm, plan, directory, rows=[], report=report)
+    return _continue(algorithm, plan, directory, [], report, bar)
 
 
-def resume(directory: str | Path, report: Callable[[str], None] = print) -> Path:
+def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bool = False) -> Path:
     """Continues the run in `directory` from its last checkpoint to its budget, then tests it.
 
     A run killed before its first checkpoint starts again from the beginning."""
@@ -193,10 +198,12 @@ def resume(directory: str | Path, report: Callable[[str], None] = print) -> Path
     rows = [row for row in read_progress(directory) if int(row["episodes"]) <= episodes and int(row["steps"]) <= steps]
     write_progress(directory, rows)  # the curve agrees with the checkpoint from here on
     report(f"resuming {directory} at episode {episodes}, step {steps}")
-    return _continue(algorithm, plan, directory, rows, report)
+    return _continue(algorithm, plan, directory, rows, report, bar)
 
 
-def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[dict], report) -> Path:
+def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[dict], report, bar: bool) -> Path:
+    from tqdm import tqdm
+
     from hcp_bench.runner.evaluation import evaluate_pool, pools_to_test
 
     request, sizes = plan.request, plan.request.sizes
@@ -209,9 +216,23 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     def done() -> int:
         return getattr(algorithm, "steps" if by_steps else "episodes", 0)
 
+    unit = "steps" if by_steps else "episodes"
+    progress_bar = tqdm(total=target, initial=done(), unit=unit[:-1], disable=not bar, dynamic_ncols=True)
+    if bar:
+        report = progress_bar.write  # lines above the bar
+    recent: list[float] = []
+
+    def on_progress(update: Progress) -> None:
+        progress_bar.update((update.steps if by_steps else update.episodes) - progress_bar.n)
+        score = update.metrics.get("success", update.metrics.get("return"))
+        if score is not None and np.isfinite(score):
+            recent[:] = [*recent[-99:], float(score)]
+            name = "success" if "success" in update.metrics else "return"
+            progress_bar.set_postfix({f"recent {name}": f"{np.mean(recent):.3g}"}, refresh=False)
+
     while algorithm.learns and done() < target:
         chunk = min(every, target - done())
-        algorithm.train(Budget(steps=chunk) if by_steps else Budget(episodes=chunk))
+        algorithm.train(Budget(steps=chunk) if by_steps else Budget(episodes=chunk), on_progress)
         validation = evaluate_pool(
             algorithm,
             request.split,
@@ -235,11 +256,11 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         )
         write_progress(directory, rows)
         left = wall / max(done(), 1) * (target - done())
-        unit = "steps" if by_steps else "episodes"
         report(
             f"{unit} {done()}/{target}  val {validation.metric} {_score(validation)}  "
             f"{wall / 60:.1f} min, about {left / 60:.1f} min left"
         )
+    progress_bar.close()
     algorithm.save(directory / "checkpoint.pt")
     results = [
         evaluate_pool(algorithm, request.split, pool, plan.task, trials=sizes.test_trials, robots=sizes.test_robots)

@@ -1,0 +1,150 @@
+"""`hcp-bench plot`: learning curves, zero-shot success per robot type, damping-stress violins.
+
+- `learning_curves(runs, split)`: the validation score of `progress.csv` against episodes (or
+  steps), one line per algorithm: the mean over its seeds, with a band from the lowest to the
+  highest seed where there are several (seeds are compared at the x values they share).
+- `zero_shot(runs, split)`: the final test of `evaluation.json`, one group of bars per test
+  pool (the held-out type first), one bar per algorithm: the mean over its seeds' trials, with
+  the trials' standard deviation as the error bar.
+- `damping_violins(runs)`: the `damping-stress` split's test pools (SEED C.2, Fig. 11): per
+  damping range, a violin of the trial scores and, beside it, the mean episode length.
+
+Each reads the finished run directories under `runs` (`hcp-bench run` writes them) and writes
+a PNG.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _runs(runs: Path, split: str | None = None):
+    for info_path in sorted(Path(runs).glob("**/run.json")):
+        info = json.loads(info_path.read_text())
+        if split is None or info.get("split") == split:
+            yield info_path.parent, info
+
+
+def _percent(metric: str) -> tuple[float, str]:
+    return (100.0, "success (%)") if metric == "success" else (1.0, "return")
+
+
+def learning_curves(runs: Path, split: str, out: Path) -> Path:
+    curves: dict[str, list[dict[int, float]]] = defaultdict(list)
+    metric, unit = "success", "episodes"
+    for directory, info in _runs(runs, split):
+        path = directory / "progress.csv"
+        if not path.is_file():
+            continue
+        with path.open() as stream:
+            rows = list(csv.DictReader(stream))
+        if not rows:
+            continue
+        unit = "steps" if info["budget"].get("steps") is not None else "episodes"
+        metric = rows[0]["val_metric"]
+        curves[info["algorithm"]].append({int(row[unit]): float(row["val_score"]) for row in rows})
+    if not curves:
+        raise ValueError(f"no run of split {split!r} with a progress.csv under {runs}")
+    scale, label = _percent(metric)
+    plt = _pyplot()
+    figure, axes = plt.subplots(figsize=(7, 4.5))
+    for algorithm, seeds in sorted(curves.items()):
+        shared = sorted(set.intersection(*(set(curve) for curve in seeds)))
+        values = np.array([[curve[x] for x in shared] for curve in seeds]) * scale
+        line = axes.plot(shared, values.mean(axis=0), label=f"{algorithm} ({len(seeds)} seeds)")[0]
+        if len(seeds) > 1:
+            axes.fill_between(shared, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
+    axes.set(xlabel=f"training {unit}", ylabel=f"validation {label}", title=f"{split}: learning curves")
+    axes.legend()
+    axes.grid(alpha=0.3)
+    return _save(figure, out)
+
+
+def _final_results(runs: Path, split: str | None):
+    """(algorithm, pool) -> every trial score of every seed, with each pool's mean episode length."""
+    scores: dict[tuple[str, str], list[float]] = defaultdict(list)
+    lengths: dict[tuple[str, str], list[float]] = defaultdict(list)
+    pools: list[str] = []
+    metric = "success"
+    for directory, info in _runs(runs, split):
+        path = directory / "evaluation.json"
+        if not path.is_file():
+            continue
+        for result in json.loads(path.read_text())["results"]:
+            key = (info["algorithm"], result["pool"])
+            scores[key] += [trial["score"] for trial in result["trials"]]
+            lengths[key] += [trial["length"] for trial in result["trials"]]
+            metric = result["metric"]
+            if result["pool"] not in pools:
+                pools.append(result["pool"])
+    return scores, lengths, pools, metric
+
+
+def zero_shot(runs: Path, split: str, out: Path) -> Path:
+    scores, _, pools, metric = _final_results(runs, split)
+    if not scores:
+        raise ValueError(f"no finished run of split {split!r} (with evaluation.json) under {runs}")
+    algorithms = sorted({algorithm for algorithm, _ in scores})
+    scale, label = _percent(metric)
+    plt = _pyplot()
+    figure, axes = plt.subplots(figsize=(min(14, max(6, 0.9 * len(pools) * len(algorithms))), 4.5))
+    width = 0.8 / len(algorithms)
+    for i, algorithm in enumerate(algorithms):
+        means = [scale * np.mean(scores.get((algorithm, pool), [np.nan])) for pool in pools]
+        errors = [scale * np.std(scores.get((algorithm, pool), [np.nan])) for pool in pools]
+        positions = np.arange(len(pools)) + (i - (len(algorithms) - 1) / 2) * width
+        axes.bar(positions, means, width, yerr=errors, capsize=3, label=algorithm)
+    axes.set_xticks(np.arange(len(pools)), [pool.removeprefix("test:") for pool in pools])
+    axes.set(xlabel="test pool (robot type)", ylabel=label, title=f"{split}: zero-shot, mean +- std over trials")
+    axes.legend()
+    axes.grid(axis="y", alpha=0.3)
+    return _save(figure, out)
+
+
+def damping_violins(runs: Path, out: Path) -> Path:
+    scores, lengths, pools, metric = _final_results(runs, "damping-stress")
+    if not scores:
+        raise ValueError(f"no finished run of split 'damping-stress' under {runs}")
+    algorithms = sorted({algorithm for algorithm, _ in scores})
+    scale, label = _percent(metric)
+    plt = _pyplot()
+    figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.5))
+    names = [pool.removeprefix("test:damping-") for pool in pools]
+    for i, algorithm in enumerate(algorithms):
+        offset = (i - (len(algorithms) - 1) / 2) * 0.8 / len(algorithms)
+        data = [scale * np.asarray(scores.get((algorithm, pool), [np.nan])) for pool in pools]
+        parts = left.violinplot(data, positions=np.arange(len(pools)) + offset, widths=0.8 / len(algorithms))
+        parts["bodies"][0].set_label(algorithm)
+        right.plot(names, [np.mean(lengths.get((algorithm, pool), [np.nan])) for pool in pools], "o-", label=algorithm)
+    left.set_xticks(np.arange(len(pools)), names)
+    left.set(xlabel="damping range", ylabel=f"{label} per trial", title="damping stress: trials")
+    right.set(xlabel="damping range", ylabel="mean episode length (steps)", title="damping stress: episode length")
+    for axes in (left, right):
+        axes.legend()
+        axes.grid(alpha=0.3)
+    return _save(figure, out)
+
+
+def _save(figure, out: Path) -> Path:
+    from hcp_bench.files import atomic_path
+
+    out = Path(out)
+    with atomic_path(out) as temporary:
+        figure.tight_layout()
+        figure.savefig(temporary, format="png", dpi=120)
+    _pyplot().close(figure)
+    return out

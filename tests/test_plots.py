@@ -1,0 +1,61 @@
+"""`hcp-bench plot`: PNGs from run directories (learning curves, zero-shot bars, damping violins)."""
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from hcp_bench.cli import main
+from tests.leaderboard.test_build import _fake_run
+
+
+def _with_progress(directory, rows):
+    lines = ["episodes,steps,wall_seconds,val_score,val_metric"]
+    lines += [f"{e},{200 * e},{e},{s},success" for e, s in rows]
+    (directory / "progress.csv").write_text("\n".join(lines) + "\n")
+
+
+def _drawn(path):
+    image = np.asarray(Image.open(path).convert("L"), dtype=float)
+    return image.shape[0] > 100 and image.std() > 5  # a figure, not a blank page
+
+
+def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys):
+    for seed in (0, 1):
+        directory = _fake_run(tmp_path, f"hcp-e-{seed}", seed, [0.5, 0.7])
+        _with_progress(directory, [(500, 0.1 + seed / 10), (1000, 0.4), (1500, 0.6)])
+        _with_progress(_fake_run(tmp_path, f"ddpg-{seed}", seed, [0.1, 0.2], algorithm="ddpg-her"), [(500, 0.0)])
+    for kind in ("curves", "zero-shot"):
+        out = tmp_path / f"{kind}.png"
+        assert main(["plot", kind, "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 0
+        assert _drawn(out)
+
+
+def test_damping_violins_show_each_damping_range(tmp_path):
+    pools = ["test:damping-0.01-2", "test:damping-2-10", "test:damping-40-50"]
+    for seed in (0, 1):
+        directory = _fake_run(tmp_path, f"hcp-e-{seed}", seed, [1.0])
+        info = json.loads((directory / "run.json").read_text())
+        (directory / "run.json").write_text(json.dumps({**info, "split": "damping-stress", "task": "peg-fixed"}))
+        trials = [{"robots": ["x"], "score": s, "distance": 0.0, "length": 40 + 10 * i} for i, s in enumerate([1, 0.9])]
+        results = [{"pool": pool, "metric": "success", "trials": trials} for pool in pools]
+        (directory / "evaluation.json").write_text(json.dumps({"results": results}))
+    out = tmp_path / "damping.png"
+    assert main(["plot", "damping", "--runs", str(tmp_path), "--out", str(out)]) == 0
+    assert _drawn(out)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["plot", "curves", "--split", "reacher-E", "--out", "{tmp}/x.jpg"], "ending in .png"),
+        (["plot", "curves", "--split", "reacher-E", "--out", "{tmp}/missing/x.png"], "no directory"),
+        (["plot", "zero-shot", "--out", "{tmp}/x.png"], "needs --split"),
+        (["plot", "curves", "--split", "hopper", "--out", "{tmp}/x.png"], "no run of split 'hopper'"),
+    ],
+)
+def test_plot_reports_bad_input_in_one_line(argv, message, tmp_path, capsys):
+    argv = [part.replace("{tmp}", str(tmp_path)) for part in argv] + ["--runs", str(tmp_path)]
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err

@@ -285,8 +285,45 @@ def _bank_verify(args: argparse.Namespace) -> None:
     )
 
 
+DESCRIPTION = """Does a policy trained on some robots work on robots it has never seen? hcp-bench trains
+and tests cross-robot transfer on frozen, hashed held-out robot splits (after Hardware
+Conditioned Policies, Chen, Murali and Gupta, NeurIPS 2018), and builds leaderboards anyone
+can reproduce."""
+
+
+class _ShowDefaults(argparse.RawDescriptionHelpFormatter):
+    """Help text with each option's default."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        shown = default is not None and default is not False and default is not argparse.SUPPRESS
+        if action.option_strings and shown and "%(default)" not in text:
+            text += " (default: %(default)s)"
+        return text
+
+
+def _type_name(name: str) -> str:
+    """A robot type in either case (`e`, `E`, `Fetch_Like`)."""
+    by_lower = {kind.lower(): kind for kind in ROBOT_TYPES}
+    return by_lower.get(name.lower(), name)
+
+
+def _formatted(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Gives `parser` and every sub-command's parser the help formatter that shows defaults."""
+    parser.formatter_class = _ShowDefaults
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _formatted(sub)
+    return parser
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hcp-bench", description=__doc__.splitlines()[0])
+    from hcp_bench import __version__
+
+    parser = argparse.ArgumentParser(prog="hcp-bench", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"hcp-bench {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     robots = commands.add_parser("robots", help="sample, encode and picture robots").add_subparsers(
@@ -295,10 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
     sample = robots.add_parser(
         "sample", help="write ROBOT_ID.urdf (or ROBOT_ID.xml, MJCF) and ROBOT_ID.json per sampled robot"
     )
-    sample.add_argument("--type", required=True, choices=list(ROBOT_TYPES))
-    sample.add_argument("--count", type=int, default=1)
-    sample.add_argument("--seed", type=int, default=0)
-    sample.add_argument("--tool", choices=TOOLS, default="gripper")
+    sample.add_argument("--type", required=True, type=_type_name, choices=list(ROBOT_TYPES), help="robot type")
+    sample.add_argument("--count", type=int, default=1, help="robots to sample")
+    sample.add_argument("--seed", type=int, default=0, help="sampling seed (same seed, same robots)")
+    sample.add_argument("--tool", choices=TOOLS, default="gripper", help="the tool at the wrist")
     sample.add_argument(
         "--format",
         choices=list(EXPORT_FORMATS),
@@ -311,18 +348,18 @@ def build_parser() -> argparse.ArgumentParser:
     encode = robots.add_parser("encode", help="print a hardware encoding as JSON")
     encode.add_argument("file", help="a robot spec (.json) or a URDF file")
     kinds = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")
-    encode.add_argument("--kind", choices=kinds, default="kinematic")
-    encode.add_argument("--ee-link", default="poi", help="end link of a URDF's chain (default: poi)")
-    encode.add_argument("--tool", choices=TOOLS, default="gripper")
+    encode.add_argument("--kind", choices=kinds, default="kinematic", help="which encoding")
+    encode.add_argument("--ee-link", default="poi", help="end link of a URDF's chain")
+    encode.add_argument("--tool", choices=TOOLS, default="gripper", help="the tool at the wrist (spec files)")
     encode.set_defaults(run=_robots_encode)
 
     show = robots.add_parser("show", help="render a robot of the bank to a PNG, its joints marked")
-    show.add_argument("--type", choices=list(ROBOT_TYPES), default="I")
+    show.add_argument("--type", type=_type_name, choices=list(ROBOT_TYPES), default="I", help="robot type")
     show.add_argument("--index", type=int, default=0, help="robot index in the bank group")
-    show.add_argument("--pool", choices=("train", "val", "test"), default="train")
-    show.add_argument("--tool", choices=TOOLS, default="gripper")
+    show.add_argument("--pool", choices=("train", "val", "test"), default="train", help="bank group of the type")
+    show.add_argument("--tool", choices=TOOLS, default="gripper", help="the tool at the wrist")
     show.add_argument("--grid", action="store_true", help="robot --index of every type (train) in one picture")
-    show.add_argument("--out", default="robot.png")
+    show.add_argument("--out", default="robot.png", help="the PNG to write")
     show.set_defaults(run=_robots_show)
 
     splits = commands.add_parser("splits", help="the frozen held-out robot splits").add_subparsers(
@@ -330,7 +367,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     splits.add_parser("list", help="names and descriptions").set_defaults(run=_splits_list)
     show_split = splits.add_parser("show", help="a split's manifest, hash and pool sizes")
-    show_split.add_argument("name")
+    show_split.add_argument("name", help="a split (hcp-bench splits list)")
     show_split.set_defaults(run=_splits_show)
 
     bank = commands.add_parser("bank", help="the frozen robot bank").add_subparsers(dest="action", required=True)
@@ -345,11 +382,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--split", help="a split (hcp-bench splits list)")
     run.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its last checkpoint")
     run.add_argument("--task", help="the split's task, for splits with several (dynamics-only, novel)")
-    run.add_argument("--preset", choices=("smoke", "cpu", "paper"), default="smoke")
+    run.add_argument(
+        "--preset", choices=("smoke", "cpu", "paper"), default="smoke", help="smoke: a minute; cpu: two cores; paper"
+    )
     budget = run.add_mutually_exclusive_group()
-    budget.add_argument("--episodes", type=int, help="training episodes (default: 10)")
+    budget.add_argument(
+        "--episodes", type=int, help="training episodes (10 when neither --episodes nor --steps is given)"
+    )
     budget.add_argument("--steps", type=int, help="training env steps")
-    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--seed", type=int, default=0, help="the run's seed")
     run.add_argument("--eval-every", type=int, help="validate every N episodes (or steps); default: the preset's")
     run.add_argument("--val-robots", type=int, help="robots of the val pool per validation; default: the preset's")
     run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
@@ -362,15 +403,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--algo", help="the algorithm (oracle, zero-action, random need no --run)")
     evaluate.add_argument("--run", dest="run_dir", help="a run directory written by `hcp-bench run`")
-    evaluate.add_argument("--split", help="the split whose pools to test (default: the run's)")
+    evaluate.add_argument("--split", help="the split whose pools to test")
     evaluate.add_argument("--task", help="the split's task, for splits with several")
-    evaluate.add_argument("--pool", help="pools, comma-separated (default: every test pool of the split)")
-    evaluate.add_argument("--trials", type=int, default=10, help="trials per pool (default: 10)")
-    evaluate.add_argument("--robots", type=int, default=100, help="robots per trial (default: 100)")
-    evaluate.add_argument("--seed", type=int, default=0, help="first reset seed (default: 0)")
-    evaluate.add_argument(
-        "--hopper-steps", type=int, default=2048, help="steps of a hopper episode (default: 2048, the paper's test)"
-    )
+    evaluate.add_argument("--pool", help="pools, comma-separated")
+    evaluate.add_argument("--trials", type=int, default=10, help="trials per pool")
+    evaluate.add_argument("--robots", type=int, default=100, help="robots per trial")
+    evaluate.add_argument("--seed", type=int, default=0, help="first reset seed")
+    evaluate.add_argument("--hopper-steps", type=int, default=2048, help="steps of a hopper episode")
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
     evaluate.set_defaults(run=_eval)
@@ -379,14 +418,14 @@ def build_parser() -> argparse.ArgumentParser:
         dest="action", required=True
     )
     board_build = board.add_parser("build", help="collect finished runs into leaderboards/<task>.csv")
-    board_build.add_argument("--runs", default="runs", help="folder of run directories (default: runs)")
-    board_build.add_argument("--out", default="leaderboards", help="folder of the boards (default: leaderboards)")
+    board_build.add_argument("--runs", default="runs", help="folder of run directories")
+    board_build.add_argument("--out", default="leaderboards", help="folder of the boards")
     board_build.set_defaults(run=_leaderboard_build)
     board_export = board.add_parser("export", help="write the boards out as one CSV or a Markdown table")
     board_export.add_argument("--csv", required=True, help="the file to write")
-    board_export.add_argument("--task", help="one task's board (default: all)")
+    board_export.add_argument("--task", help="one task's board")
     board_export.add_argument("--format", choices=("csv", "md"), default="csv", help="default: csv")
-    board_export.add_argument("--boards", default="leaderboards", help="folder of the boards (default: leaderboards)")
+    board_export.add_argument("--boards", default="leaderboards", help="folder of the boards")
     board_export.set_defaults(run=_leaderboard_export)
 
     plot = commands.add_parser("plot", help="PNG figures from finished runs")
@@ -396,7 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning curves, zero-shot success per test pool, or the damping-stress violins",
     )
     plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot)")
-    plot.add_argument("--runs", default="runs", help="folder of run directories (default: runs)")
+    plot.add_argument("--runs", default="runs", help="folder of run directories")
     plot.add_argument("--out", required=True, help="the PNG to write")
     plot.set_defaults(run=_plot)
 
@@ -406,7 +445,7 @@ def build_parser() -> argparse.ArgumentParser:
     algos.add_parser("list", help="name, distribution, version and what each conditions on").set_defaults(
         run=_algos_list
     )
-    return parser
+    return _formatted(parser)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,43 @@
+"""The command line as people meet it: what the tool is for, its version, every option's help and
+default, and robot types in either case."""
+
+import argparse
+
+import pytest
+
+from hcp_bench import __version__
+from hcp_bench.cli import build_parser, main
+
+
+def _parsers(parser):
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                yield from _parsers(sub)
+
+
+def test_every_option_has_help_and_shows_its_default():
+    for parser in _parsers(build_parser()):
+        for action in parser._actions:
+            if isinstance(action, (argparse._HelpAction, argparse._VersionAction, argparse._SubParsersAction)):
+                continue
+            assert action.help, f"{parser.prog}: {action.dest} has no help"
+        text = parser.format_help()
+        for action in parser._actions:
+            default = action.default
+            if action.option_strings and default is not None and default is not False and default != argparse.SUPPRESS:
+                assert f"(default: {action.default})" in " ".join(text.split()), (parser.prog, action.dest)
+
+
+def test_the_top_level_help_says_what_the_tool_is_for_and_version_prints(capsys):
+    assert "never seen" in build_parser().format_help()
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == f"hcp-bench {__version__}"
+
+
+def test_robot_types_are_accepted_in_either_case(tmp_path, capsys):
+    assert main(["robots", "sample", "--type", "e", "--count", "1", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "E-s0-0000.json").exists()
+    assert main(["robots", "sample", "--type", "FETCH_LIKE", "--count", "1", "--out", str(tmp_path)]) == 0

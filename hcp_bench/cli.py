@@ -237,6 +237,39 @@ def _plot(args: argparse.Namespace) -> None:
     print(path)
 
 
+def _sweep(args: argparse.Namespace) -> None:
+    from hcp_bench.algorithms import Budget
+    from hcp_bench.runner.sweep import parse_seeds, sweep, sweep_requests
+
+    with reading_user_input():  # unknown names, a bad seed range or budget, Ray missing
+        budget = Budget(episodes=args.episodes) if args.episodes is not None else None
+        budget = Budget(steps=args.steps) if args.steps is not None else budget
+        requests = sweep_requests(
+            [name.strip() for name in args.algos.split(",")],
+            [name.strip() for name in args.splits.split(",")],
+            parse_seeds(args.seeds),
+            preset=args.preset,
+            budget=budget,
+            out=Path(args.out),
+            task=args.task,
+        )
+        print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
+        outcomes = sweep(
+            requests,
+            backend=args.backend,
+            workers=args.workers,
+            address=args.address,
+            retries=args.retries,
+            boards=Path(args.boards),
+        )
+    failed = [outcome for outcome in outcomes if outcome["status"] == "failed"]
+    if failed:
+        raise UserError(
+            f"{len(failed)} of {len(outcomes)} runs failed: "
+            + "; ".join(f"{outcome['directory']}: {outcome['error']}" for outcome in failed)
+        )
+
+
 def _splits_list(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import list_splits, load_split
 
@@ -427,6 +460,23 @@ def build_parser() -> argparse.ArgumentParser:
     board_export.add_argument("--format", choices=("csv", "md"), default="csv", help="default: csv")
     board_export.add_argument("--boards", default="leaderboards", help="folder of the boards")
     board_export.set_defaults(run=_leaderboard_export)
+
+    sweep = commands.add_parser("sweep", help="every algorithm x split x seed as resumable runs, locally or on Ray")
+    sweep.add_argument("--algos", required=True, help="algorithms, comma-separated")
+    sweep.add_argument("--splits", required=True, help="splits, comma-separated")
+    sweep.add_argument("--seeds", default="0", help="seeds: a range 0-4 or a list 0,2,5")
+    sweep.add_argument("--task", help="the task, for splits with several")
+    sweep.add_argument("--preset", choices=("smoke", "cpu", "paper"), default="smoke", help="every run's preset")
+    sweep_budget = sweep.add_mutually_exclusive_group()
+    sweep_budget.add_argument("--episodes", type=int, help="training episodes per run (default: 10)")
+    sweep_budget.add_argument("--steps", type=int, help="training env steps per run")
+    sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="a process pool here, or Ray")
+    sweep.add_argument("--address", help="a Ray cluster's address (default: start a local Ray instance)")
+    sweep.add_argument("--workers", type=int, default=2, help="runs at once (local processes, or local Ray CPUs)")
+    sweep.add_argument("--retries", type=int, default=1, help="tries again from the checkpoint after a failure")
+    sweep.add_argument("--out", default="runs", help="folder of run directories")
+    sweep.add_argument("--boards", default="leaderboards", help="folder of the leaderboards built at the end")
+    sweep.set_defaults(run=_sweep)
 
     plot = commands.add_parser("plot", help="PNG figures from finished runs")
     plot.add_argument(

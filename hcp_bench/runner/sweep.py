@@ -1,0 +1,185 @@
+"""`hcp-bench sweep`: every (algorithm, split, seed) as a resumable run, on this machine or on Ray.
+
+Each combination is one `RunRequest`; its run directory is `OUT/ALGO-SPLIT-seedN/` as for
+`hcp-bench run`. A run that has finished (its `evaluation.json` exists) is skipped, one that
+was interrupted is resumed from its checkpoint, and a run that fails is tried again from its
+checkpoint (`retries` times), not from scratch. When every run is done the leaderboards are
+built from `OUT`.
+
+Backends:
+- `local`: a pool of `workers` processes on this machine (spawned, one torch thread each);
+- `ray`: each run is a Ray task (`num_cpus=1`, retried by Ray on failure) on the cluster at
+  `address` (`ray start --head` on one machine, `ray start --address HEAD:6379` on the others),
+  or on a local Ray instance when no address is given (its workers at normal priority: Ray's
+  default niceness of 15 let any other load starve them 15-fold here; start a cluster's nodes
+  with `RAY_worker_niceness=0 ray start ...` for the same). The run directories must be on
+  storage that every node sees (a shared file system), or the sweep runs on one node.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from hcp_bench.algorithms import Budget
+from hcp_bench.runner.train import RunRequest
+
+BACKENDS = ("local", "ray")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """`0-4` -> [0, 1, 2, 3, 4]; `0,2,5` -> [0, 2, 5]; a ValueError for anything else."""
+    seeds: list[int] = []
+    try:
+        for part in text.split(","):
+            low, dash, high = part.strip().partition("-")
+            first, last = int(low), int(high) if dash else int(low)
+            if first < 0 or last < first:
+                raise ValueError
+            seeds.extend(range(first, last + 1))
+    except ValueError:
+        raise ValueError(f"--seeds {text!r}: expected a range like 0-4 or a list like 0,2,5 of seeds >= 0") from None
+    if len(set(seeds)) != len(seeds):
+        raise ValueError(f"--seeds {text!r} names a seed twice")
+    return seeds
+
+
+def sweep_requests(
+    algorithms: Sequence[str],
+    splits: Sequence[str],
+    seeds: Sequence[int],
+    *,
+    preset: str = "smoke",
+    budget: Budget | None = None,
+    out: Path = Path("runs"),
+    task: str | None = None,
+) -> list[RunRequest]:
+    """Every combination, checked (unknown algorithm, split, task or preset: a ValueError)."""
+    from hcp_bench.runner.train import plan_run
+
+    requests = []
+    for algorithm in algorithms:
+        for split in splits:
+            for seed in seeds:
+                request = RunRequest(
+                    algorithm=algorithm,
+                    split=split,
+                    preset=preset,
+                    seed=seed,
+                    out=Path(out),
+                    task=task,
+                    **({"budget": budget} if budget is not None else {}),
+                )
+                plan_run(request)  # fails here, before anything runs, on a bad name
+                requests.append(request)
+    return requests
+
+
+def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
+    """Runs, resumes or skips `request`'s run; retried from its checkpoint on failure."""
+    from hcp_bench.runner.train import resume, run_training
+
+    directory = request.directory
+    log = _Log(directory / "sweep.log")
+    for attempt in range(retries + 1):
+        try:
+            if (directory / "evaluation.json").exists():
+                return {"directory": str(directory), "status": "done before"}
+            if (directory / "run.json").exists():
+                resume(directory, report=log)
+            else:
+                run_training(request, report=log)
+            return {"directory": str(directory), "status": "finished", "attempts": attempt + 1}
+        except Exception as error:  # noqa: BLE001 - any failure is retried from the checkpoint, then reported
+            log(f"attempt {attempt + 1} failed: {type(error).__name__}: {error}")
+            if attempt == retries:
+                return {"directory": str(directory), "status": "failed", "error": f"{type(error).__name__}: {error}"}
+    raise AssertionError("unreachable")
+
+
+class _Log:
+    """Appends report lines to a run's sweep log (the runs of a sweep print nothing)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __call__(self, line: str) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self.path.open("a") as stream:
+            stream.write(line + "\n")
+
+
+def sweep(
+    requests: Sequence[RunRequest],
+    *,
+    backend: str = "local",
+    workers: int = 2,
+    address: str | None = None,
+    retries: int = 1,
+    boards: Path | None = Path("leaderboards"),
+    report: Callable[[str], None] = print,
+) -> list[dict[str, Any]]:
+    """Runs every request on `backend`; each run's outcome, in the requests' order."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: expected one of {list(BACKENDS)}, got {backend!r}")
+    if workers < 1:
+        raise ValueError(f"workers: expected at least 1, got {workers}")
+    run = _run_on_ray if backend == "ray" else _run_locally
+    outcomes = run(list(requests), workers=workers, address=address, retries=retries, report=report)
+    if boards is not None and requests:
+        from hcp_bench.leaderboard import build
+
+        for task, path in sorted(build(Path(requests[0].out), Path(boards)).items()):
+            report(f"leaderboard {task}: {path}")
+    return outcomes
+
+
+def _run_locally(requests, *, workers, address, retries, report) -> list[dict[str, Any]]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = [pool.submit(run_or_resume, request, retries) for request in requests]
+        outcomes = []
+        for request, future in zip(requests, futures):
+            outcome = future.result()
+            report(f"{request.directory}: {outcome['status']}")
+            outcomes.append(outcome)
+    return outcomes
+
+
+def _run_on_ray(requests, *, workers, address, retries, report) -> list[dict[str, Any]]:
+    try:
+        import ray
+    except ImportError:
+        raise ValueError("--backend ray needs Ray: pip install 'hcp-bench[ray]'") from None
+    started_here = not ray.is_initialized()
+    if started_here:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:  # Ray starts its workers at niceness 15: behind any other load, they would crawl
+            os.environ.setdefault("RAY_worker_niceness", "0")
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        task = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_run)
+        references = [task.remote(request) for request in requests]
+        outcomes = []
+        for request, reference in zip(requests, references):
+            outcome = ray.get(reference)
+            report(f"{request.directory}: {outcome['status']}")
+            outcomes.append(outcome)
+        return outcomes
+    finally:
+        if started_here:
+            ray.shutdown()
+
+
+def _ray_run(request: RunRequest) -> dict[str, Any]:
+    """A Ray task: one run (resumed from its checkpoint when Ray retries it)."""
+    outcome = run_or_resume(request, retries=0)
+    if outcome["status"] == "failed":
+        raise RuntimeError(outcome["error"])  # Ray retries the task, which resumes the run
+    return outcome

@@ -1,0 +1,96 @@
+"""`hcp-bench sweep`: every combination as a resumable run, skipped when done, retried from its
+checkpoint when it fails, on a local process pool or a local Ray instance, gathered into the
+leaderboards."""
+
+import csv
+
+import pytest
+
+from hcp_bench.algorithms import Budget
+from hcp_bench.cli import main
+from hcp_bench.runner import sweep as sweep_module
+from hcp_bench.runner.sweep import parse_seeds, run_or_resume, sweep_requests
+
+
+def _rows(path):
+    with path.open() as stream:
+        return list(csv.DictReader(stream))
+
+
+@pytest.mark.parametrize("text, seeds", [("0-2", [0, 1, 2]), ("0,2,5", [0, 2, 5]), ("3", [3]), ("0-1,4", [0, 1, 4])])
+def test_seed_ranges(text, seeds):
+    assert parse_seeds(text) == seeds
+
+
+@pytest.mark.parametrize("text", ["2-1", "a", "-1", "0,0", "0-"])
+def test_a_bad_seed_range_is_one_line(text, capsys, tmp_path):
+    argv = ["sweep", "--algos", "random", "--splits", "hopper", "--seeds", text, "--out", str(tmp_path)]
+    assert main(argv) == 2
+    assert "--seeds" in capsys.readouterr().err
+
+
+def test_an_unknown_name_fails_before_anything_runs(tmp_path, capsys):
+    argv = ["sweep", "--algos", "random,ppoo", "--splits", "hopper", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    assert "ppo" in capsys.readouterr().err and not list(tmp_path.iterdir())
+
+
+def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_board(tmp_path, capsys):
+    runs, boards = tmp_path / "runs", tmp_path / "boards"
+    argv = ["sweep", "--algos", "zero-action,random", "--splits", "hopper", "--seeds", "0-1", "--steps", "1"]
+    argv += ["--out", str(runs), "--boards", str(boards), "--workers", "2"]
+    assert main(argv) == 0
+    assert sorted(path.name for path in runs.iterdir()) == [
+        "random-hopper-seed0",
+        "random-hopper-seed1",
+        "zero-action-hopper-seed0",
+        "zero-action-hopper-seed1",
+    ]
+    assert sorted((row["algorithm"], row["seeds"]) for row in _rows(boards / "hopper.csv")) == [
+        ("random", "2"),
+        ("zero-action", "2"),
+    ]
+    capsys.readouterr()
+    assert main(argv) == 0
+    assert capsys.readouterr().out.count("done before") == 4
+
+
+def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
+    from hcp_bench.runner import train
+
+    (request,) = sweep_requests(["ddpg-her"], ["reacher-E"], [0], budget=Budget(episodes=10), out=tmp_path)
+    real = train._continue
+    calls = []
+
+    def fails_after_five_episodes(algorithm, plan, directory, rows, report, bar):
+        calls.append(getattr(algorithm, "episodes", 0))
+        if len(calls) == 1:  # train and checkpoint the first row, then fail
+            short = plan.request.__class__(**{**plan.request.__dict__, "budget": Budget(episodes=5)})
+            real(
+                algorithm,
+                train.RunPlan(short, plan.algorithm_class, plan.config, plan.task),
+                directory,
+                rows,
+                report,
+                bar,
+            )
+            (directory / "evaluation.json").unlink()
+            raise RuntimeError("the machine went away")
+        return real(algorithm, plan, directory, rows, report, bar)
+
+    monkeypatch.setattr(train, "_continue", fails_after_five_episodes)
+    outcome = run_or_resume(request, retries=1)
+    assert outcome["status"] == "finished" and outcome["attempts"] == 2
+    assert calls == [0, 5]  # the second attempt resumed at the checkpoint, not from scratch
+    assert "the machine went away" in (request.directory / "sweep.log").read_text()
+    assert [row["episodes"] for row in _rows(request.directory / "progress.csv")] == ["5", "10"]
+
+
+def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
+    pytest.importorskip("ray")
+    runs, boards = tmp_path / "runs", tmp_path / "boards"
+    requests = sweep_requests(["zero-action"], ["hopper"], [0, 1], budget=Budget(steps=1), out=runs)
+    outcomes = sweep_module.sweep(requests, backend="ray", workers=2, boards=boards, report=lambda line: None)
+    assert [outcome["status"] for outcome in outcomes] == ["finished", "finished"]
+    (row,) = _rows(boards / "hopper.csv")
+    assert row["algorithm"] == "zero-action" and row["seeds"] == "2"

@@ -72,19 +72,32 @@ def _robots_show(args: argparse.Namespace) -> None:
     from hcp_bench.robots.bank import load_bank
     from hcp_bench.sim.render import render_grid, render_robot, save_png
 
+    _check_image_path(Path(args.out))
     bank = load_bank()
     if args.grid:
         groups = [bank.group(f"{kind}/train") for kind in GRID_TYPES]
         count = min(len(group) for group in groups)
         if not 0 <= args.index < count:
             raise UserError(f"--index {args.index}: --grid draws robots 0..{count - 1} of each type")
-        image = render_grid([group[args.index] for group in groups])
+        image = render_grid([group[args.index] for group in groups], tool=args.tool)
     else:
         group = bank.group(f"{args.type}/{args.pool}")
         if not 0 <= args.index < len(group):
             raise UserError(f"--index {args.index}: group {args.type}/{args.pool} has robots 0..{len(group) - 1}")
         image = render_robot(group[args.index], args.tool)
     print(save_png(image, args.out))
+
+
+def _check_image_path(path: Path) -> None:
+    """An image file name PIL can write, in a directory that exists."""
+    from PIL import Image
+
+    if path.suffix.lower() not in Image.registered_extensions():
+        raise UserError(
+            f"--out {path}: name an image file (.png, .jpg, ...); {path.suffix or 'no extension'} is not one"
+        )
+    if not path.parent.is_dir():
+        raise UserError(f"--out {path}: no directory {path.parent} (create it first)")
 
 
 def _algos_list(args: argparse.Namespace) -> None:

@@ -57,6 +57,12 @@ def test_show_writes_a_picture(tmp_path):
     assert len(set(image.convert("RGB").tobytes())) > 10  # something was drawn
 
 
+@pytest.mark.parametrize("out, message", [("robot.txt", "name an image file"), ("missing/robot.png", "no directory")])
+def test_show_refuses_an_out_it_cannot_write_as_asked(tmp_path, capsys, out, message):
+    assert main(["robots", "show", "--out", str(tmp_path / out)]) == 2
+    assert message in capsys.readouterr().err and not (tmp_path / "missing").exists()
+
+
 def test_splits_list_and_show(capsys):
     assert main(["splits", "list"]) == 0
     assert "reacher-E" in capsys.readouterr().out

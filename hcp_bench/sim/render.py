@@ -198,8 +198,11 @@ def render_grid(
     columns: int = 4,
     width: int = 360,
     height: int = 270,
+    tool: str = "gripper",
 ) -> np.ndarray:
     """One labelled tile per robot (`render_robot`), `columns` tiles a row, with a legend below.
+
+    The manipulators carry `tool`; hoppers have none.
 
     A tile's title is its entry of `labels` (default: `type X, N DOF`), with the removed joints
     on a second line.
@@ -213,7 +216,8 @@ def render_grid(
         title, details = tile_label(spec)
         if labels is not None:
             title = labels[index]
-        tile = Image.fromarray(render_robot(spec, width=width, height=height))
+        own_tool = tool if spec.family == "manipulator" else "gripper"
+        tile = Image.fromarray(render_robot(spec, own_tool, width=width, height=height))
         draw = ImageDraw.Draw(tile)
         draw.text((10, 6), title, fill=(0, 0, 0), font=title_font)
         draw.text((10, 10 + height // 12), details, fill=(70, 70, 70), font=detail_font)

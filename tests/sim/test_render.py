@@ -85,3 +85,12 @@ def test_image_size_rejects_what_is_not_a_pixel_count(width, height):
 
 def test_image_size_accepts_numpy_integers():
     assert image_size(np.int64(64), 48) == (64, 48)
+
+
+def test_the_grid_draws_the_tool_it_is_given(bank):
+    specs = [bank.group("I/train")[0], bank.group("hopper/train")[0]]
+    gripper = render_grid(specs, width=WIDTH, height=HEIGHT)
+    peg = render_grid(specs, width=WIDTH, height=HEIGHT, tool="peg")
+    arm, hopper = (slice(c * WIDTH, (c + 1) * WIDTH) for c in (0, 1))
+    assert np.abs(gripper[:HEIGHT, arm].astype(int) - peg[:HEIGHT, arm].astype(int)).sum() > 0  # the arm's tool
+    assert np.array_equal(gripper[:HEIGHT, hopper], peg[:HEIGHT, hopper])  # a hopper has none

@@ -75,7 +75,8 @@ def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, 
         run_path = directory / "run.json"
         if not run_path.is_file():
             continue
-        yield directory, json.loads(run_path.read_text()), json.loads(evaluation_path.read_text())
+        run = {**json.loads(run_path.read_text()), "_directory": str(directory)}
+        yield directory, run, json.loads(evaluation_path.read_text())
 
 
 def config_sha256(config: dict[str, Any]) -> str:
@@ -165,7 +166,7 @@ def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "robots": robots,
         "final_distance": round(float(np.mean([t["distance"] for _, _, r in members for t in r["trials"]])), 6),
         "episode_length": round(float(np.mean([t["length"] for _, _, r in members for t in r["trials"]])), 2),
-        "wall_seconds": round(float(np.mean([e.get("training_seconds", 0.0) for _, e, _ in members])), 1),
+        "wall_seconds": round(float(np.mean([_training_seconds(run, e) for run, e, _ in members])), 1),
         "hardware": first.get("hardware") or first.get("platform"),
         "config_sha256": config_hash,
         "split_sha256": first.get("split_sha256"),
@@ -176,8 +177,19 @@ def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
     }
 
 
+def _training_seconds(run: dict[str, Any], evaluation: dict[str, Any]) -> float:
+    """The run's training wall time: from evaluation.json, else its progress.csv's last row."""
+    if "training_seconds" in evaluation:
+        return float(evaluation["training_seconds"])
+    rows = read_rows(Path(run.get("_directory", ".")) / "progress.csv")
+    return float(rows[-1]["wall_seconds"]) if rows else 0.0
+
+
 def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
-    """The `hcp-bench run` line for each seed (N in the seeds listed)."""
+    """The `hcp-bench run` line for each seed (N in the seeds listed), with the protocol's
+    settings where they differ from the preset's."""
+    from hcp_bench.runner.train import PROTOCOLS
+
     budget = run.get("budget", {})
     parts = ["hcp-bench run", f"--algo {run['algorithm']}", f"--split {run['split']}", f"--task {run['task']}"]
     parts.append(f"--preset {run['preset']}")
@@ -185,6 +197,13 @@ def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
         parts.append(f"--episodes {budget['episodes']}")
     if budget.get("steps") is not None:
         parts.append(f"--steps {budget['steps']}")
+    protocol, default = run.get("protocol") or {}, PROTOCOLS.get(run["preset"])
+    if default is not None and protocol:
+        every = "every_steps" if budget.get("steps") is not None else "every_episodes"
+        if protocol.get(every, getattr(default, every)) != getattr(default, every):
+            parts.append(f"--eval-every {protocol[every]}")
+        if protocol.get("val_robots", default.val_robots) != default.val_robots:
+            parts.append(f"--val-robots {protocol['val_robots']}")
     seed_list = sorted(seeds)
     parts.append("--seed N" if len(seed_list) > 1 else f"--seed {seed_list[0]}")
     command = " ".join(parts)

@@ -120,3 +120,19 @@ def test_a_real_run_becomes_a_row(tmp_path, capsys):
     assert float(row["mean"]) == pytest.approx(np.mean([e["results"][0]["mean"] for e in evaluations]), rel=1e-5)
     assert row["metric"] == "return" and row["seeds"] == "2" and row["pool"] == "test:hopper"
     assert row["split_sha256"] and row["git_commit"]
+
+
+def test_the_command_names_protocol_settings_off_the_preset_and_wall_time_falls_back_to_progress(tmp_path):
+    directory = _fake_run(tmp_path, "a", 0, [0.5])
+    run = json.loads((directory / "run.json").read_text())
+    protocol = {"every_episodes": 500, "every_steps": 98_304, "val_robots": 20, "test_trials": 10, "test_robots": 100}
+    (directory / "run.json").write_text(json.dumps({**run, "protocol": protocol}))
+    evaluation = json.loads((directory / "evaluation.json").read_text())
+    del evaluation["training_seconds"]  # written by runs before it was recorded there
+    (directory / "evaluation.json").write_text(json.dumps(evaluation))
+    (directory / "progress.csv").write_text(
+        "episodes,steps,wall_seconds,val_score,val_metric\n100,2000,42.5,0.1,success\n"
+    )
+    (row,) = leaderboard_rows(tmp_path)
+    assert row["command"].endswith("--episodes 100 --val-robots 20 --seed 0") and "--eval-every" not in row["command"]
+    assert row["wall_seconds"] == 42.5

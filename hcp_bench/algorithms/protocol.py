@@ -18,6 +18,10 @@ for one, `hardware`), never on PyBullet.
         def state_dict(self): ...         # what save() stores and load() restores
         def load_state_dict(self, state): ...
 
+An algorithm may keep `episodes` and `steps` (what it has trained so far, across resumes);
+`hcp-bench run` records them where they exist, and otherwise counts the budgets it gave
+`train`.
+
 Registered under the entry-point group `hcp_bench.algorithms` (see `registry`).
 """
 

@@ -194,8 +194,9 @@ def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bo
         algorithm = plan.algorithm_class(
             plan.config, factory, seed=plan.request.seed, device=resolve_device(plan.request.device)
         )
-    episodes, steps = getattr(algorithm, "episodes", 0), getattr(algorithm, "steps", 0)
-    rows = [row for row in read_progress(directory) if int(row["episodes"]) <= episodes and int(row["steps"]) <= steps]
+    counts = {name: getattr(algorithm, name) for name in ("episodes", "steps") if hasattr(algorithm, name)}
+    rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
+    episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
     write_progress(directory, rows)  # the curve agrees with the checkpoint from here on
     report(f"resuming {directory} at episode {episodes}, step {steps}")
     return _continue(algorithm, plan, directory, rows, report, bar)
@@ -213,11 +214,16 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     elapsed = float(rows[-1]["wall_seconds"]) if rows else 0.0
     started = time.perf_counter() - elapsed
 
-    def done() -> int:
-        return getattr(algorithm, "steps" if by_steps else "episodes", 0)
-
     unit = "steps" if by_steps else "episodes"
-    progress_bar = tqdm(total=target, initial=done(), unit=unit[:-1], disable=not bar, dynamic_ncols=True)
+
+    def counted() -> int | None:
+        """The algorithm's own count in the budget's unit, if it keeps one (ours do; a
+        plug-in need not)."""
+        value = getattr(algorithm, unit, None)
+        return int(value) if isinstance(value, (int, np.integer)) else None
+
+    done = counted() if counted() is not None else (int(rows[-1][unit]) if rows else 0)
+    progress_bar = tqdm(total=target, initial=done, unit=unit[:-1], disable=not bar, dynamic_ncols=True)
     if bar:
         report = progress_bar.write  # lines above the bar
     recent: list[float] = []
@@ -230,9 +236,13 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             name = "success" if "success" in update.metrics else "return"
             progress_bar.set_postfix({f"recent {name}": f"{np.mean(recent):.3g}"}, refresh=False)
 
-    while algorithm.learns and done() < target:
-        chunk = min(every, target - done())
+    while algorithm.learns and done < target:
+        chunk = min(every, target - done)
+        before = counted()
         algorithm.train(Budget(steps=chunk) if by_steps else Budget(episodes=chunk), on_progress)
+        after = counted()
+        advanced = before is not None and after is not None and after > before
+        done = after if advanced else done + chunk  # an algorithm without a count trained the chunk it got
         validation = evaluate_pool(
             algorithm,
             request.split,
@@ -247,17 +257,17 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         wall = time.perf_counter() - started
         rows.append(
             {
-                "episodes": getattr(algorithm, "episodes", 0),
-                "steps": getattr(algorithm, "steps", 0),
+                "episodes": done if unit == "episodes" else getattr(algorithm, "episodes", 0),
+                "steps": done if unit == "steps" else getattr(algorithm, "steps", 0),
                 "wall_seconds": f"{wall:.1f}",
                 "val_score": f"{validation.mean:.6g}",
                 "val_metric": validation.metric,
             }
         )
         write_progress(directory, rows)
-        left = wall / max(done(), 1) * (target - done())
+        left = wall / max(done, 1) * (target - done)
         report(
-            f"{unit} {done()}/{target}  val {validation.metric} {_score(validation)}  "
+            f"{unit} {done}/{target}  val {validation.metric} {_score(validation)}  "
             f"{wall / 60:.1f} min, about {left / 60:.1f} min left"
         )
     progress_bar.close()

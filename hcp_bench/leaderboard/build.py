@@ -167,7 +167,7 @@ def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "final_distance": round(float(np.mean([t["distance"] for _, _, r in members for t in r["trials"]])), 6),
         "episode_length": round(float(np.mean([t["length"] for _, _, r in members for t in r["trials"]])), 2),
         "wall_seconds": round(float(np.mean([_training_seconds(run, e) for run, e, _ in members])), 1),
-        "hardware": first.get("hardware") or first.get("platform"),
+        "hardware": first.get("machine") or first.get("platform"),
         "config_sha256": config_hash,
         "split_sha256": first.get("split_sha256"),
         "bank_sha256": first.get("bank_sha256"),

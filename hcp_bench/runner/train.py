@@ -388,8 +388,29 @@ def _provenance(request: RunRequest, algorithm_class, config, task: str, device:
         "packages": _package_versions(),
         "python": sys.version.split()[0],
         "platform": platform.platform(),
+        "machine": _machine(device),
         "command": " ".join(sys.argv),
     }
+
+
+def _machine(device: str) -> str:
+    """The CPU model and core count, and the GPU when the run uses CUDA."""
+    import os
+
+    model = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    text = f"{model}, {os.cpu_count()} cores"
+    if device.startswith("cuda"):
+        import torch
+
+        text += f", {torch.cuda.get_device_name()}"
+    return text
 
 
 def _git_commit() -> str | None:

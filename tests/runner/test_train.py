@@ -21,6 +21,7 @@ def test_run_trains_and_saves_with_provenance(tmp_path, capsys):
     assert run["bank_sha256"] == load_split("reacher-E").bank_sha256
     assert run["task"] == "reacher" and run["pool"] == "train" and run["budget"] == {"episodes": 1, "steps": None}
     assert "pybullet" in run["packages"] and run["device"] in ("cpu", "cuda")
+    assert "cores" in run["machine"] and run["protocol"]["test_trials"] == 1
     zero = get_algorithm("zero-action")
     zero.load(directory / "checkpoint.pt", training_env_factory(zero, "reacher-E", "reacher"))
     assert "finished" in capsys.readouterr().out

@@ -8,9 +8,9 @@ critic to r + gamma (1 - done) Q'(s', mu'(s')) with success as terminal, actor t
 Q(s, mu(s)), targets updated softly with `tau`. The policy's input is the observation's joint
 state, achieved and desired goal, and the robot's `hardware` vector when the variant has one.
 
-`paper` is Table 3 exactly. `cpu` differs where a measurement justifies it, listed in the
-config's fields (none yet: `cpu` equals `paper` until the learning runs of issue 11 measure
-the differences). `smoke` is a seconds-long run for tests.
+`paper` is Table 3 exactly. `cpu` equals it: the paper's settings reach 80 % of the
+calibration goals within 3,000 episodes on seeds 0 and 1 (docs/algorithms.md), so nothing
+needed changing for two cores. `smoke` is a seconds-long run for tests.
 """
 
 from __future__ import annotations

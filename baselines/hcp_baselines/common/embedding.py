@@ -50,6 +50,51 @@ def pool_robot_ids(env) -> list[str]:
     return [spec.robot_id for spec in env.unwrapped.pool.robots]
 
 
+class LearnedVectors:
+    """What HCP-I's algorithms share (mixed in before the algorithm class): the training robots'
+    `embedding`, the `adapted` vectors of new robots, acting through `agent(env)`, and saving
+    both tables. The class needs `config.embedding_dim`, `seed`, `device` and `_act_with`."""
+
+    embedding: RobotEmbedding
+    adapted: RobotEmbedding | None = None
+
+    def robot_vector(self, robot_id: str) -> np.ndarray:
+        """The vector the policy acts with on `robot_id`: adapted, learned, or the mean."""
+        table = self.adapted if self.adapted is not None and robot_id in self.adapted else self.embedding
+        return table.vector(robot_id).cpu().numpy()
+
+    def act(self, observation) -> np.ndarray:
+        raise TypeError(f"{self.name} acts on a robot it must know: use algorithm.agent(env).act(observation)")
+
+    def agent(self, env) -> EmbeddingAgent:
+        return EmbeddingAgent(self, env)
+
+    def _fresh_vectors(self, robots, mode: str) -> list[str]:
+        """Checks `mode` and gives each of `robots` (ids or specs) a fresh N(0, 1) vector in
+        `adapted`; their ids."""
+        from hcp_bench.algorithms import ADAPT_MODES
+
+        if mode not in ADAPT_MODES:
+            raise ValueError(f"mode: expected one of {list(ADAPT_MODES)}, got {mode!r}")
+        ids = [getattr(robot, "robot_id", robot) for robot in robots]
+        self.adapted = RobotEmbedding(ids, self.config.embedding_dim, self.seed + 1).to(self.device)
+        return ids
+
+    def _vectors_state(self) -> dict:
+        state = {"embedding": {"robot_ids": self.embedding.robot_ids, "vectors": self.embedding.vectors.data}}
+        if self.adapted is not None:
+            state["adapted"] = {"robot_ids": self.adapted.robot_ids, "vectors": self.adapted.vectors.data}
+        return state
+
+    def _load_vectors_state(self, state: dict) -> None:
+        if state["embedding"]["robot_ids"] != self.embedding.robot_ids:
+            raise ValueError(f"{self.name}: the checkpoint's training robots differ from this env's pool")
+        self.embedding.vectors.data.copy_(state["embedding"]["vectors"])
+        if "adapted" in state:
+            self.adapted = RobotEmbedding(state["adapted"]["robot_ids"], self.config.embedding_dim).to(self.device)
+            self.adapted.vectors.data.copy_(state["adapted"]["vectors"])
+
+
 class EmbeddingAgent:
     """Acts for an embedding algorithm in `env` with the vector of the robot the env has loaded
     (the algorithm's `robot_vector` and `_act_with`)."""

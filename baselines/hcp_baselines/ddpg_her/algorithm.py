@@ -24,10 +24,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from hcp_baselines.common.embedding import EmbeddingAgent, RobotEmbedding, pool_robot_ids
+from hcp_baselines.common.embedding import LearnedVectors, RobotEmbedding, pool_robot_ids
 from hcp_baselines.common.her import Episode, ReplayBuffer, her_transitions
 from hcp_baselines.common.networks import Actor, Critic
-from hcp_bench.algorithms import ADAPT_MODES, Algorithm, Budget, Progress
+from hcp_bench.algorithms import Algorithm, Budget, Progress
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -315,7 +315,7 @@ class HcpIConfig(DdpgHerConfig):
     """Adam's step size for the vectors (the networks' own in `paper`)."""
 
 
-class HcpI(DdpgHer):
+class HcpI(LearnedVectors, DdpgHer):
     """HCP-I: DDPG+HER given a learned vector per training robot (reference section 3).
 
     The vectors (`RobotEmbedding`, N(0, 1) at the start) enter the networks where HCP-E's
@@ -360,26 +360,12 @@ class HcpI(DdpgHer):
         self.table_optimiser.step()
         self.table_optimiser.zero_grad()
 
-    def robot_vector(self, robot_id: str) -> np.ndarray:
-        """The vector the policy acts with on `robot_id`: adapted, learned, or the mean."""
-        table = self.adapted if self.adapted is not None and robot_id in self.adapted else self.embedding
-        return table.vector(robot_id).cpu().numpy()
-
-    def act(self, observation) -> np.ndarray:
-        raise TypeError("hcp-i acts on a robot it must know: use algorithm.agent(env).act(observation)")
-
-    def agent(self, env) -> EmbeddingAgent:
-        return EmbeddingAgent(self, env)
-
     def adapt(self, robots, episodes: int, mode: str = "embedding") -> None:
         """A fresh N(0, 1) vector for each of `robots` (ids or specs), then `episodes` exploring
         episodes on each, round robin, each followed by the usual gradient steps on a replay of
         the new robots only: the vectors alone move (`mode="embedding"`) or the networks too
         (`"all"`). The training robots' vectors stay as they were."""
-        if mode not in ADAPT_MODES:
-            raise ValueError(f"mode: expected one of {list(ADAPT_MODES)}, got {mode!r}")
-        ids = [getattr(robot, "robot_id", robot) for robot in robots]
-        self.adapted = RobotEmbedding(ids, self.config.embedding_dim, self.seed + 1).to(self.device)
+        self._fresh_vectors(robots, mode)
         training_buffer, self.buffer = (
             self.buffer,
             ReplayBuffer(self.config.buffer_size, self.state_dim, 1, self.action_dim),
@@ -397,19 +383,13 @@ class HcpI(DdpgHer):
             self._use_table(self.embedding, self.embedding_optimiser)
 
     def state_dict(self) -> dict[str, Any]:
-        state = super().state_dict()
-        state["embedding"] = {"robot_ids": self.embedding.robot_ids, "vectors": self.embedding.vectors.data}
-        state["embedding_optimiser"] = self.embedding_optimiser.state_dict()
-        if self.adapted is not None:
-            state["adapted"] = {"robot_ids": self.adapted.robot_ids, "vectors": self.adapted.vectors.data}
-        return state
+        return {
+            **super().state_dict(),
+            **self._vectors_state(),
+            "embedding_optimiser": self.embedding_optimiser.state_dict(),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         super().load_state_dict(state)
-        if state["embedding"]["robot_ids"] != self.embedding.robot_ids:
-            raise ValueError("hcp-i: the checkpoint's training robots differ from this env's pool")
-        self.embedding.vectors.data.copy_(state["embedding"]["vectors"])
+        self._load_vectors_state(state)
         self.embedding_optimiser.load_state_dict(state["embedding_optimiser"])
-        if "adapted" in state:
-            self.adapted = RobotEmbedding(state["adapted"]["robot_ids"], self.config.embedding_dim).to(self.device)
-            self.adapted.vectors.data.copy_(state["adapted"]["vectors"])

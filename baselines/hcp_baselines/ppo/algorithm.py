@@ -25,10 +25,10 @@ import numpy as np
 import torch
 from torch import nn
 
-from hcp_baselines.common.embedding import EmbeddingAgent, RobotEmbedding, pool_robot_ids
+from hcp_baselines.common.embedding import LearnedVectors, RobotEmbedding, pool_robot_ids
 from hcp_baselines.ppo.policy import ActorCritic
 from hcp_baselines.ppo.rollout import ActorPool, flat_observation
-from hcp_bench.algorithms import ADAPT_MODES, Algorithm, Budget, Progress
+from hcp_bench.algorithms import Algorithm, Budget, Progress
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -261,7 +261,7 @@ class HcpIPpoConfig(PpoConfig):
     """Numbers per learned robot vector (v_h, SEED Table 4)."""
 
 
-class HcpIPpo(Ppo):
+class HcpIPpo(LearnedVectors, Ppo):
     """HCP-I on PPO: a learned vector per training robot, trained by PPO's own loss.
 
     The vectors (N(0, 1) at the start, `RobotEmbedding`) are appended to the state; the actors
@@ -297,24 +297,11 @@ class HcpIPpo(Ppo):
     def _inputs(self, inputs, rows):
         return torch.cat([inputs, self.table(rows)], dim=-1)
 
-    def robot_vector(self, robot_id: str) -> np.ndarray:
-        table = self.adapted if self.adapted is not None and robot_id in self.adapted else self.embedding
-        return table.vector(robot_id).cpu().numpy()
-
-    def act(self, observation) -> np.ndarray:
-        raise TypeError("hcp-i-ppo acts on a robot it must know: use algorithm.agent(env).act(observation)")
-
-    def agent(self, env) -> EmbeddingAgent:
-        return EmbeddingAgent(self, env)
-
     def adapt(self, robots, episodes: int, mode: str = "embedding") -> None:
         """A fresh N(0, 1) vector for each of `robots` (ids or specs), then PPO on those robots
         only (the actors cycle through them) until `episodes` episodes per robot have finished:
         the vectors alone train (`mode="embedding"`) or the networks too (`"all"`)."""
-        if mode not in ADAPT_MODES:
-            raise ValueError(f"mode: expected one of {list(ADAPT_MODES)}, got {mode!r}")
-        ids = [getattr(robot, "robot_id", robot) for robot in robots]
-        self.adapted = RobotEmbedding(ids, self.config.embedding_dim, self.seed + 1).to(self.device)
+        ids = self._fresh_vectors(robots, mode)
         parameters = list(self.adapted.parameters()) + (list(self.model.parameters()) if mode == "all" else [])
         saved = (self.table, self.optimiser, self.trained_parameters)
         counters = (self.episodes, self.steps, self.updates)
@@ -327,17 +314,8 @@ class HcpIPpo(Ppo):
             self.episodes, self.steps, self.updates = counters
 
     def state_dict(self) -> dict[str, Any]:
-        state = super().state_dict()
-        state["embedding"] = {"robot_ids": self.embedding.robot_ids, "vectors": self.embedding.vectors.data}
-        if self.adapted is not None:
-            state["adapted"] = {"robot_ids": self.adapted.robot_ids, "vectors": self.adapted.vectors.data}
-        return state
+        return {**super().state_dict(), **self._vectors_state()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        if state["embedding"]["robot_ids"] != self.embedding.robot_ids:
-            raise ValueError("hcp-i-ppo: the checkpoint's training robots differ from this env's pool")
-        self.embedding.vectors.data.copy_(state["embedding"]["vectors"])
+        self._load_vectors_state(state)
         super().load_state_dict(state)
-        if "adapted" in state:
-            self.adapted = RobotEmbedding(state["adapted"]["robot_ids"], self.config.embedding_dim).to(self.device)
-            self.adapted.vectors.data.copy_(state["adapted"]["vectors"])

@@ -42,32 +42,28 @@ GOALS = 20
 HOPPER_EPISODES = 10
 
 
-def calibration_robot() -> RobotSpec:
-    kind = robot_type("I")
+def uniform_robot(kind_name: str, robot_id: str, lengths: dict, damping: float, friction: float, armature: float):
+    """A robot of `kind_name` with `lengths` and the same dynamics on every joint, mass scale 1."""
+    kind = robot_type(kind_name)
     return RobotSpec(
-        robot_id="I-calibration",
-        family="manipulator",
-        robot_type="I",
-        link_lengths=dict(MANIPULATOR_NOMINAL_LENGTHS),
-        damping=(1.0,) * kind.dof,
-        friction=(0.3,) * kind.dof,
-        armature=(0.1,) * kind.dof,
+        robot_id=robot_id,
+        family=kind.family,
+        robot_type=kind_name,
+        link_lengths=lengths,
+        damping=(damping,) * kind.dof,
+        friction=(friction,) * kind.dof,
+        armature=(armature,) * kind.dof,
         mass_scale={link: 1.0 for link in kind.mass_links},
     )
+
+
+def calibration_robot() -> RobotSpec:
+    return uniform_robot("I", "I-calibration", dict(MANIPULATOR_NOMINAL_LENGTHS), 1.0, 0.3, 0.1)
 
 
 def nominal_hopper() -> RobotSpec:
-    kind = robot_type("hopper")
-    return RobotSpec(
-        robot_id="hopper-nominal",
-        family="hopper",
-        robot_type="hopper",
-        link_lengths={name: (span.low + span.high) / 2 for name, span in kind.length_ranges.items()},
-        damping=(0.01,) * kind.dof,
-        friction=(0.0,) * kind.dof,
-        armature=(0.1,) * kind.dof,
-        mass_scale={link: 1.0 for link in kind.mass_links},
-    )
+    lengths = {name: (span.low + span.high) / 2 for name, span in robot_type("hopper").length_ranges.items()}
+    return uniform_robot("hopper", "hopper-nominal", lengths, 0.01, 0.0, 0.1)
 
 
 def env_factory(algorithm_class, task: str, mode: str = "train"):

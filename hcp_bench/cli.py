@@ -130,7 +130,10 @@ def _run(args: argparse.Namespace) -> None:
         if any(v is not None and v < 1 for v in (args.eval_every, args.val_robots)):
             raise ValueError("--eval-every and --val-robots must be at least 1")
         unit = "every_steps" if args.steps is not None else "every_episodes"
-        protocol = PROTOCOLS[args.preset].with_changes(**{unit: args.eval_every, "val_robots": args.val_robots})
+        zero_shot = tuple(pool.strip() for pool in args.zero_shot.split(",") if pool.strip()) if args.zero_shot else None
+        protocol = PROTOCOLS[args.preset].with_changes(
+            **{unit: args.eval_every, "val_robots": args.val_robots, "zero_shot_pools": zero_shot}
+        )
         request = RunRequest(
             protocol=protocol,
             algorithm=args.algo,
@@ -439,6 +442,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=0, help="the run's seed")
     run.add_argument("--eval-every", type=int, help="validate every N episodes (or steps); default: the preset's")
     run.add_argument("--val-robots", type=int, help="robots of the val pool per validation; default: the preset's")
+    run.add_argument(
+        "--zero-shot",
+        metavar="POOLS",
+        help="test pools (comma-separated, e.g. test:E) also scored at every validation, for zero-shot curves",
+    )
     run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")

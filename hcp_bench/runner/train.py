@@ -7,7 +7,9 @@ The run directory (`OUT/ALGO-SPLIT-seedN/`) holds:
   protocol's sizes, device, versions, git commit and command line);
 - `progress.csv`: a row every `every` episodes (or steps): episodes, env steps, wall seconds,
   and the deterministic policy's validation score on the split's `val` pool (success rate,
-  or mean return on the hopper) over `val_robots` robots;
+  or mean return on the hopper) over `val_robots` robots; and, for each of the protocol's
+  `zero_shot_pools` (asked for with `--zero-shot`), the score on as many of that test pool's
+  robots, in a column `POOL_score`: a zero-shot curve to report, never to choose anything by;
 - `checkpoint.pt`: the algorithm's state after the last row;
 - `evaluation.json`: the final test on every test pool of the split (`test_trials` trials of
   `test_robots` robots, `hcp_bench.runner.evaluation`), written when training has finished.
@@ -57,10 +59,25 @@ class Protocol:
     val_robots: int
     test_trials: int
     test_robots: int
+    zero_shot_pools: tuple[str, ...] = ()
+    """Test pools scored beside `val` at every row (on `val_robots` robots each): the paper's
+    zero-shot curves. Held out still: a curve to report, not a signal to tune or stop on."""
 
-    def with_changes(self, **changes: int | None) -> Protocol:
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "zero_shot_pools", tuple(self.zero_shot_pools))  # a list from run.json
+
+    def with_changes(self, **changes: Any) -> Protocol:
         """This protocol with the fields given (not None) replaced."""
         return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+    def progress_fields(self) -> tuple[str, ...]:
+        """The columns of `progress.csv` under this protocol."""
+        return PROGRESS_FIELDS + tuple(zero_shot_column(pool) for pool in self.zero_shot_pools)
+
+
+def zero_shot_column(pool: str) -> str:
+    """The `progress.csv` column of a zero-shot pool's score (`test:E` -> `test:E_score`)."""
+    return f"{pool}_score"
 
 
 PROTOCOLS = {
@@ -154,6 +171,11 @@ def plan_run(request: RunRequest) -> RunPlan:
     """Resolves `request`'s algorithm, preset and task; a ValueError names whichever is wrong."""
     algorithm_class = get_algorithm(request.algorithm)
     config = algorithm_class.preset(request.preset)
+    pools = load_split(request.split).pools
+    unknown = [pool for pool in request.sizes.zero_shot_pools if pool not in pools or pool in ("train", "val")]
+    if unknown:
+        tests = [pool for pool in pools if pool.startswith("test:")]
+        raise ValueError(f"split {request.split!r} has no test pool {unknown[0]!r}; its test pools are {tests}")
     return RunPlan(request, algorithm_class, config, split_task(request.split, request.task))
 
 
@@ -197,7 +219,7 @@ def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bo
     counts = {name: getattr(algorithm, name) for name in ("episodes", "steps") if hasattr(algorithm, name)}
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
     episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
-    write_progress(directory, rows)  # the curve agrees with the checkpoint from here on
+    write_progress(directory, rows, plan.request.sizes)  # the curve agrees with the checkpoint from here on
     report(f"resuming {directory} at episode {episodes}, step {steps}")
     return _continue(algorithm, plan, directory, rows, report, bar)
 
@@ -243,16 +265,19 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         after = counted()
         advanced = before is not None and after is not None and after > before
         done = after if advanced else done + chunk  # an algorithm without a count trained the chunk it got
-        validation = evaluate_pool(
-            algorithm,
-            request.split,
-            "val",
-            plan.task,
-            trials=1,
-            robots=sizes.val_robots,
-            seed=VALIDATION_SEED,
-            hopper_steps=VALIDATION_HOPPER_STEPS,
-        )
+        validation, *zero_shot = [
+            evaluate_pool(
+                algorithm,
+                request.split,
+                pool,
+                plan.task,
+                trials=1,
+                robots=sizes.val_robots,
+                seed=VALIDATION_SEED,
+                hopper_steps=VALIDATION_HOPPER_STEPS,
+            )
+            for pool in ("val", *sizes.zero_shot_pools)
+        ]
         algorithm.save(directory / "checkpoint.pt")
         wall = time.perf_counter() - started
         rows.append(
@@ -262,12 +287,14 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
                 "wall_seconds": f"{wall:.1f}",
                 "val_score": f"{validation.mean:.6g}",
                 "val_metric": validation.metric,
+                **{zero_shot_column(r.pool): f"{r.mean:.6g}" for r in zero_shot},
             }
         )
-        write_progress(directory, rows)
+        write_progress(directory, rows, sizes)
         left = wall / max(done, 1) * (target - done)
+        zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
         report(
-            f"{unit} {done}/{target}  val {validation.metric} {_score(validation)}  "
+            f"{unit} {done}/{target}  val {validation.metric} {_score(validation)}{zero_shot_text}  "
             f"{wall / 60:.1f} min, about {left / 60:.1f} min left"
         )
     progress_bar.close()
@@ -337,11 +364,11 @@ def read_progress(directory: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(stream))
 
 
-def write_progress(directory: Path, rows: list[dict]) -> None:
+def write_progress(directory: Path, rows: list[dict], protocol: Protocol) -> None:
     """Rewrites `progress.csv` whole, atomically: a killed run never leaves half a row."""
     with atomic_path(Path(directory) / "progress.csv") as temporary:
         with temporary.open("w", newline="") as stream:
-            writer = csv.DictWriter(stream, fieldnames=PROGRESS_FIELDS)
+            writer = csv.DictWriter(stream, fieldnames=protocol.progress_fields())
             writer.writeheader()
             writer.writerows(rows)
 

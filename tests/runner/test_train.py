@@ -122,16 +122,36 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
 
 
 def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, capsys):
-    from hcp_bench.runner.train import read_progress, write_progress
+    from hcp_bench.runner.train import PROTOCOLS, read_progress, write_progress
 
     assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
     (directory / "evaluation.json").unlink()  # as if killed before the test
     rows = read_progress(directory)
-    write_progress(directory, [*rows, {**rows[-1], "episodes": "10", "steps": "2000"}])  # a row without checkpoint
+    extra = {**rows[-1], "episodes": "10", "steps": "2000"}  # a row without its checkpoint
+    write_progress(directory, [*rows, extra], PROTOCOLS["smoke"])
     assert main(["run", "--resume", str(directory)]) == 0
     assert [row["episodes"] for row in read_progress(directory)] == ["5"]
     assert "resuming" in capsys.readouterr().out
+
+
+def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_path, capsys):
+    from hcp_bench.runner.train import read_progress
+
+    argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "10", "--out", str(tmp_path)]
+    assert main([*argv, "--zero-shot", "test:Q"]) == 2  # not a pool of the split: nothing is written
+    assert "its test pools are ['test:E'" in capsys.readouterr().err
+    assert not (tmp_path / "hcp-e-reacher-E-seed0").exists()
+    assert main([*argv, "--zero-shot", "test:E,test:A", "--eval-every", "5"]) == 0
+    directory = tmp_path / "hcp-e-reacher-E-seed0"
+    rows = read_progress(directory)
+    assert [row["episodes"] for row in rows] == ["5", "10"]
+    assert all(0.0 <= float(row["test:E_score"]) <= 1.0 and row["test:A_score"] != "" for row in rows)
+    assert json.loads((directory / "run.json").read_text())["protocol"]["zero_shot_pools"] == ["test:E", "test:A"]
+    assert "test:E " in capsys.readouterr().out  # the report line shows it
+    (directory / "evaluation.json").unlink()
+    assert main(["run", "--resume", str(directory)]) == 0
+    assert read_progress(directory) == rows  # the columns are kept by a resumed run
 
 
 @pytest.mark.parametrize(

@@ -130,7 +130,7 @@ def _run(args: argparse.Namespace) -> None:
         if any(v is not None and v < 1 for v in (args.eval_every, args.val_robots)):
             raise ValueError("--eval-every and --val-robots must be at least 1")
         unit = "every_steps" if args.steps is not None else "every_episodes"
-        zero_shot = tuple(pool.strip() for pool in args.zero_shot.split(",") if pool.strip()) if args.zero_shot else None
+        zero_shot = tuple(p.strip() for p in args.zero_shot.split(",") if p.strip()) if args.zero_shot else None
         protocol = PROTOCOLS[args.preset].with_changes(
             **{unit: args.eval_every, "val_robots": args.val_robots, "zero_shot_pools": zero_shot}
         )

@@ -152,6 +152,29 @@ def _run(args: argparse.Namespace) -> None:
         raise UserError(str(error)) from error
 
 
+def _finetune(args: argparse.Namespace) -> None:
+    from hcp_bench.runner.finetune import FinetuneRequest, finetune
+    from hcp_bench.runner.train import CannotRun
+
+    unit, budget = ("steps", args.steps) if args.steps is not None else ("episodes", args.episodes)
+    request = FinetuneRequest(
+        run=Path(args.run_dir),
+        pool=args.pool,
+        unit=unit,
+        budget=budget,
+        every=args.eval_every,
+        robots=args.robots,
+        scratch=not args.no_scratch,
+        device=args.device,
+    )
+    with reading_user_input():  # a missing run or checkpoint, a pool the split lacks, a changed schedule
+        try:
+            directory = finetune(request)
+        except CannotRun as error:
+            raise UserError(str(error)) from error
+    print(directory)
+
+
 def _show_bar(args: argparse.Namespace) -> bool:
     """A progress bar on a terminal; plain lines with --quiet or when stdout is not one."""
     return not args.quiet and sys.stdout.isatty()
@@ -451,6 +474,20 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
     run.set_defaults(run=_run)
+
+    tune = commands.add_parser(
+        "finetune", help="train a run's policy further on new robots, beside a from-scratch run of the same budget"
+    )
+    tune.add_argument("--run", dest="run_dir", required=True, help="a run directory written by `hcp-bench run`")
+    tune.add_argument("--pool", required=True, help="the test pool to fine-tune on (e.g. test:E)")
+    tune_budget = tune.add_mutually_exclusive_group(required=True)
+    tune_budget.add_argument("--episodes", type=int, help="fine-tuning episodes per arm")
+    tune_budget.add_argument("--steps", type=int, help="fine-tuning env steps per arm")
+    tune.add_argument("--eval-every", type=int, help="score every N episodes (or steps); default: budget / 10")
+    tune.add_argument("--robots", type=int, help="robots of the pool per score; default: the run's validation size")
+    tune.add_argument("--no-scratch", action="store_true", help="skip the from-scratch arm")
+    tune.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
+    tune.set_defaults(run=_finetune)
 
     evaluate = commands.add_parser(
         "eval", help="test a trained run, or a row that needs no training, with the paper's protocol"

@@ -219,7 +219,8 @@ def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bo
     counts = {name: getattr(algorithm, name) for name in ("episodes", "steps") if hasattr(algorithm, name)}
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
     episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
-    write_progress(directory, rows, plan.request.sizes)  # the curve agrees with the checkpoint from here on
+    # the curve agrees with the checkpoint from here on
+    write_progress(directory, rows, plan.request.sizes.progress_fields())
     report(f"resuming {directory} at episode {episodes}, step {steps}")
     return _continue(algorithm, plan, directory, rows, report, bar)
 
@@ -237,14 +238,8 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     started = time.perf_counter() - elapsed
 
     unit = "steps" if by_steps else "episodes"
-
-    def counted() -> int | None:
-        """The algorithm's own count in the budget's unit, if it keeps one (ours do; a
-        plug-in need not)."""
-        value = getattr(algorithm, unit, None)
-        return int(value) if isinstance(value, (int, np.integer)) else None
-
-    done = counted() if counted() is not None else (int(rows[-1][unit]) if rows else 0)
+    done = counted(algorithm, unit)
+    done = done if done is not None else (int(rows[-1][unit]) if rows else 0)
     progress_bar = tqdm(total=target, initial=done, unit=unit[:-1], disable=not bar, dynamic_ncols=True)
     if bar:
         report = progress_bar.write  # lines above the bar
@@ -259,12 +254,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             progress_bar.set_postfix({f"recent {name}": f"{np.mean(recent):.3g}"}, refresh=False)
 
     while algorithm.learns and done < target:
-        chunk = min(every, target - done)
-        before = counted()
-        algorithm.train(Budget(steps=chunk) if by_steps else Budget(episodes=chunk), on_progress)
-        after = counted()
-        advanced = before is not None and after is not None and after > before
-        done = after if advanced else done + chunk  # an algorithm without a count trained the chunk it got
+        done = train_chunk(algorithm, unit, min(every, target - done), done, on_progress)
         validation, *zero_shot = [
             evaluate_pool(
                 algorithm,
@@ -290,7 +280,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
                 **{zero_shot_column(r.pool): f"{r.mean:.6g}" for r in zero_shot},
             }
         )
-        write_progress(directory, rows, sizes)
+        write_progress(directory, rows, sizes.progress_fields())
         left = wall / max(done, 1) * (target - done)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
         report(
@@ -319,6 +309,22 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         report(result.summary())
     report(f"finished {directory} in {(time.perf_counter() - started) / 60:.1f} min")
     return directory
+
+
+def counted(algorithm: Algorithm, unit: str) -> int | None:
+    """The algorithm's own count of `unit` (episodes or steps), if it keeps one (ours do; a
+    plug-in need not)."""
+    value = getattr(algorithm, unit, None)
+    return int(value) if isinstance(value, (int, np.integer)) else None
+
+
+def train_chunk(algorithm: Algorithm, unit: str, chunk: int, done: int, callback=None) -> int:
+    """Trains `chunk` more `unit`s (episodes or steps) from `done`; the count reached: the
+    algorithm's own where it keeps one, else `done + chunk` (it trained the chunk it got)."""
+    before = counted(algorithm, unit)
+    algorithm.train(Budget(**{unit: chunk}), callback)
+    after = counted(algorithm, unit)
+    return after if before is not None and after is not None and after > before else done + chunk
 
 
 def _score(result) -> str:
@@ -364,11 +370,12 @@ def read_progress(directory: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(stream))
 
 
-def write_progress(directory: Path, rows: list[dict], protocol: Protocol) -> None:
-    """Rewrites `progress.csv` whole, atomically: a killed run never leaves half a row."""
+def write_progress(directory: Path, rows: list[dict], fields: tuple[str, ...]) -> None:
+    """Rewrites `progress.csv` (columns `fields`) whole, atomically: a killed run never
+    leaves half a row."""
     with atomic_path(Path(directory) / "progress.csv") as temporary:
         with temporary.open("w", newline="") as stream:
-            writer = csv.DictWriter(stream, fieldnames=protocol.progress_fields())
+            writer = csv.DictWriter(stream, fieldnames=fields)
             writer.writeheader()
             writer.writerows(rows)
 
@@ -411,7 +418,7 @@ def _provenance(request: RunRequest, algorithm_class, config, task: str, device:
         "requested_device": request.device,
         "device": device,
         "hcp_bench_version": hcp_bench.__version__,
-        "git_commit": _git_commit(),
+        "git_commit": git_commit(),
         "packages": _package_versions(),
         "python": sys.version.split()[0],
         "platform": platform.platform(),
@@ -440,7 +447,7 @@ def _machine(device: str) -> str:
     return text
 
 
-def _git_commit() -> str | None:
+def git_commit() -> str | None:
     """The commit of the hcp-bench checkout that runs (with `+dirty` if it has changes), if any."""
     import subprocess
 

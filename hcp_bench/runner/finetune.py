@@ -1,0 +1,210 @@
+"""`hcp-bench finetune`: a trained run's policy trained further on new robots (a test pool),
+beside the same algorithm trained from scratch on them for the same budget (SEED, abstract:
+fine-tuning HCP-E on a held-out type needs far fewer episodes than starting over).
+
+Both arms train on the pool with the run's config and seed and are scored every `every`
+episodes (or steps), and once before they start, with the deterministic policy on `robots`
+robots of the same pool (the first in its frozen order; reset seeds from `SCORE_SEED`, not
+those of the final test). The finetuning directory `RUN/finetune/POOL/` (`test:E` is written
+`test-E`) holds:
+- `finetune.json`: the source run, pool, budget, schedule, and where the trained policy's
+  counters stood when fine-tuning began;
+- `pretrained/` and `scratch/`: each a `progress.csv` (episodes and env steps since the arm
+  began, wall seconds, the score and its metric) and the `checkpoint.pt` of its last row.
+
+Running the same command again continues an interrupted arm from its checkpoint (rows written
+after it are dropped) and skips a finished one; a different budget or schedule is refused.
+
+Algorithms whose state names their training robots (HCP-I's table of learned vectors) cannot
+be moved to new robots this way: they fit new robots with `adapt`.
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from hcp_bench.algorithms import Algorithm, get_algorithm
+from hcp_bench.robots.splits import load_split
+from hcp_bench.runner.evaluation import evaluate_pool
+from hcp_bench.runner.train import (
+    VALIDATION_HOPPER_STEPS,
+    CannotRun,
+    counted,
+    git_commit,
+    info_of,
+    read_progress,
+    resolve_device,
+    train_chunk,
+    training_env_factory,
+    write_json,
+    write_progress,
+)
+
+ARMS = ("pretrained", "scratch")
+FIELDS = ("episodes", "steps", "wall_seconds", "score", "metric")
+SCORE_SEED = 2_000_000
+"""First reset seed of a fine-tuning score (validation starts at 1,000,000, the test at 0)."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class FinetuneRequest:
+    """One `hcp-bench finetune`: which run, on which pool, for how long, scored how often."""
+
+    run: Path
+    pool: str
+    unit: str = "episodes"
+    """What `budget` and `every` count: `episodes` or `steps`."""
+    budget: int
+    every: int | None = None
+    """None: a tenth of the budget (ten scored rows per arm)."""
+    robots: int | None = None
+    """Robots per score; None: the run's validation size."""
+    scratch: bool = True
+    """Also train the from-scratch arm."""
+    device: str = "auto"
+
+    @property
+    def directory(self) -> Path:
+        return Path(self.run) / "finetune" / self.pool.replace(":", "-")
+
+
+def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) -> Path:
+    """Runs (or continues) both arms of `request`; the finetuning directory."""
+    info = info_of(Path(request.run))
+    if request.unit not in ("episodes", "steps") or request.budget < 1:
+        raise ValueError(f"finetune: expected a budget of at least 1 episode or step, got {request.budget}")
+    pools = load_split(info["split"]).pools
+    if not request.pool.startswith("test:") or request.pool not in pools:
+        tests = [pool for pool in pools if pool.startswith("test:")]
+        raise ValueError(f"split {info['split']!r} has no test pool {request.pool!r}; its test pools are {tests}")
+    algorithm_class = get_algorithm(info["algorithm"])
+    if not algorithm_class.learns:
+        raise ValueError(f"{info['algorithm']} does not learn: there is nothing to fine-tune")
+    checkpoint = Path(request.run) / "checkpoint.pt"
+    if not checkpoint.is_file():
+        raise FileNotFoundError(f"{request.run} has no checkpoint.pt to fine-tune")
+    every = request.every or max(1, request.budget // 10)
+    robots = request.robots or int(info.get("protocol", {}).get("val_robots", 50))
+    if every < 1 or robots < 1:
+        raise ValueError("finetune: --eval-every and --robots must be at least 1")
+    factory = training_env_factory(algorithm_class, info["split"], info["task"], request.pool)
+    device = resolve_device(request.device)
+    schedule = {"unit": request.unit, "budget": request.budget, "every": every, "robots": robots}
+    directory = request.directory
+    pretrained = None
+    if not (directory / "finetune.json").exists():  # loaded here to refuse before anything is written
+        pretrained = _load_onto_pool(algorithm_class, checkpoint, factory, device)
+    plan = _plan(directory, info, request, schedule, pretrained)
+
+    def score(algorithm: Algorithm):
+        return evaluate_pool(
+            algorithm,
+            info["split"],
+            request.pool,
+            info["task"],
+            trials=1,
+            robots=robots,
+            seed=SCORE_SEED,
+            hopper_steps=VALIDATION_HOPPER_STEPS,
+        )
+
+    def fresh() -> Algorithm:
+        config = algorithm_class.Config(**info["config"])
+        return algorithm_class(config, factory, seed=int(info["seed"]), device=device)
+
+    for arm in ARMS[: 2 if request.scratch else 1]:
+        arm_directory = directory / arm
+        start = plan["start"] if arm == "pretrained" else {"episodes": 0, "steps": 0}
+        if (arm_directory / "checkpoint.pt").is_file():
+            algorithm = _load_onto_pool(algorithm_class, arm_directory / "checkpoint.pt", factory, device)
+        elif arm == "pretrained":
+            algorithm = pretrained or _load_onto_pool(algorithm_class, checkpoint, factory, device)
+        else:
+            algorithm = fresh()
+        _train_arm(algorithm, arm, arm_directory, start, schedule, score, report)
+    return directory
+
+
+def _load_onto_pool(algorithm_class: type[Algorithm], checkpoint: Path, factory, device: str) -> Algorithm:
+    """The algorithm saved at `checkpoint`, its envs drawing from the new pool."""
+    try:
+        return algorithm_class.load(checkpoint, factory, device=device)
+    except ValueError as error:
+        if "training robots" in str(error):  # HCP-I: a learned vector per training robot
+            raise CannotRun(
+                f"{algorithm_class.name} keeps a vector per training robot and cannot train on new ones "
+                "as it is; fit new robots with its adapt(robots, episodes, mode)"
+            ) from error
+        raise
+
+
+def _plan(directory: Path, info: dict, request: FinetuneRequest, schedule: dict, pretrained: Algorithm | None) -> dict:
+    """`finetune.json`: written on the first call, and the same schedule required of every later one."""
+    path = directory / "finetune.json"
+    if path.exists():
+        plan = json.loads(path.read_text())
+        if plan["schedule"] != schedule:
+            raise ValueError(
+                f"{directory} was started with {plan['schedule']}, not {schedule}: "
+                "continue it with the same budget and schedule, or remove it"
+            )
+        return plan
+    plan = {
+        "run": str(request.run),
+        "algorithm": info["algorithm"],
+        "split": info["split"],
+        "task": info["task"],
+        "pool": request.pool,
+        "seed": info["seed"],
+        "schedule": schedule,
+        "start": {unit: counted(pretrained, unit) or 0 for unit in ("episodes", "steps")},
+        "score_seed": SCORE_SEED,
+        "git_commit": git_commit(),
+        "command": " ".join(sys.argv),
+        "started_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+    write_json(path, plan)
+    return plan
+
+
+def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, schedule: dict, score, report) -> None:
+    """Trains one arm to the budget from its last row, scoring and saving at every row."""
+    unit, budget, every = schedule["unit"], schedule["budget"], schedule["every"]
+
+    def since_start(name: str, fallback: int) -> int:
+        value = counted(algorithm, name)
+        return value - start[name] if value is not None else fallback
+
+    rows = [row for row in read_progress(directory) if int(row[unit]) <= since_start(unit, budget)]
+    done = int(rows[-1][unit]) if rows else 0
+    started = time.perf_counter() - (float(rows[-1]["wall_seconds"]) if rows else 0.0)
+    if rows and done >= budget:
+        report(f"{arm}: finished ({done} {unit})")
+        return
+    while not rows or done < budget:
+        if rows:  # the first row scores the arm before it trains
+            done = train_chunk(algorithm, unit, min(every, budget - done), done + start[unit]) - start[unit]
+        result = score(algorithm)
+        algorithm.save(directory / "checkpoint.pt")
+        other = "steps" if unit == "episodes" else "episodes"
+        rows.append(
+            {
+                unit: done,
+                other: since_start(other, 0),
+                "wall_seconds": f"{time.perf_counter() - started:.1f}",
+                "score": f"{result.mean:.6g}",
+                "metric": result.metric,
+            }
+        )
+        write_progress(directory, rows, FIELDS)
+        value = f"{100 * result.mean:.1f} %" if result.metric == "success" else f"{result.mean:.1f}"
+        report(f"{arm}: {unit} {done}/{budget}  {result.pool} {result.metric} {value}")
+
+
+__all__ = ["ARMS", "FinetuneRequest", "finetune"]

@@ -1,0 +1,93 @@
+"""`hcp-bench finetune`: a trained policy trained further on a test pool, beside a from-scratch run."""
+
+import json
+
+import pytest
+
+from hcp_bench.algorithms import get_algorithm
+from hcp_bench.cli import main
+from hcp_bench.runner import evaluate_pool, load_run, training_env_factory
+from hcp_bench.runner.finetune import SCORE_SEED, FinetuneRequest, finetune
+from hcp_bench.runner.train import read_progress
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    assert main(["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "5", "--out", str(out)]) == 0
+    return out / "hcp-e-reacher-E-seed0"
+
+
+def test_both_arms_are_scored_before_and_while_they_train(trained, capsys):
+    argv = ["finetune", "--run", str(trained), "--pool", "test:E", "--episodes", "4", "--eval-every", "2"]
+    assert main([*argv, "--robots", "2"]) == 0
+    directory = trained / "finetune" / "test-E"
+    assert capsys.readouterr().out.strip().endswith(str(directory))
+    plan = json.loads((directory / "finetune.json").read_text())
+    assert plan["start"]["episodes"] == 5 and plan["schedule"]["budget"] == 4 and plan["pool"] == "test:E"
+    for arm in ("pretrained", "scratch"):
+        rows = read_progress(directory / arm)
+        assert [int(row["episodes"]) for row in rows] == [0, 2, 4]
+        assert [int(row["steps"]) for row in rows] == [0, 400, 800]  # 200-step episodes, counted from the arm's start
+        assert all(row["metric"] == "success" for row in rows)
+    # the pretrained arm's first row is the trained policy's zero-shot score on the pool's first robots
+    algorithm, _ = load_run(trained)
+    before = evaluate_pool(algorithm, "reacher-E", "test:E", "reacher", trials=1, robots=2, seed=SCORE_SEED)
+    assert float(read_progress(directory / "pretrained")[0]["score"]) == pytest.approx(before.mean)
+    # the arms trained: the fine-tuned checkpoint holds 5 + 4 episodes, the scratch one 4
+    factory = training_env_factory(algorithm_class := get_algorithm("hcp-e"), "reacher-E", "reacher", "test:E")
+    counts = [
+        algorithm_class.load(directory / arm / "checkpoint.pt", factory).episodes for arm in ("pretrained", "scratch")
+    ]
+    assert counts == [9, 4]
+    assert load_run(trained)[0].episodes == 5  # the run itself is left as it was
+    assert main(argv + ["--robots", "2"]) == 0  # again: both arms are finished, nothing runs
+    assert capsys.readouterr().out.count("finished") == 2
+
+
+def test_an_interrupted_arm_continues_from_its_checkpoint(trained, monkeypatch):
+    import hcp_bench.runner.finetune as module
+
+    request = FinetuneRequest(run=trained, pool="test:A", budget=4, every=2, robots=1, scratch=False)
+    real, calls = module.evaluate_pool, []
+
+    def interrupted(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt  # killed while scoring the third row
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(module, "evaluate_pool", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        finetune(request, report=lambda line: None)
+    arm = request.directory / "pretrained"
+    before = read_progress(arm)
+    assert [row["episodes"] for row in before] == ["0", "2"]
+    monkeypatch.setattr(module, "evaluate_pool", real)
+    finetune(request, report=lambda line: None)
+    rows = read_progress(arm)
+    assert [row["episodes"] for row in rows] == ["0", "2", "4"] and rows[:2] == before
+    assert not (request.directory / "scratch").exists()
+    with pytest.raises(ValueError, match="was started with"):
+        finetune(FinetuneRequest(run=trained, pool="test:A", budget=6, every=2, robots=1), report=lambda line: None)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--pool", "test:Q", "--episodes", "2"], "its test pools are"),
+        (["--pool", "val", "--episodes", "2"], "no test pool 'val'"),
+        (["--pool", "test:E", "--episodes", "0"], "at least 1"),
+    ],
+)
+def test_bad_requests_are_one_line(trained, argv, message, capsys):
+    assert main(["finetune", "--run", str(trained), *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_hcp_i_is_pointed_to_adapt(tmp_path, capsys):
+    assert main(["run", "--algo", "hcp-i", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "hcp-i-reacher-E-seed0"
+    assert main(["finetune", "--run", str(directory), "--pool", "test:E", "--episodes", "2"]) == 2
+    assert "adapt" in capsys.readouterr().err
+    assert not (directory / "finetune").exists()  # refused before anything was written

@@ -97,6 +97,29 @@ def test_user_errors_are_one_line_and_exit_2(argv, message):
     assert len(result.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize(
+    "urdf, reason",
+    [
+        (
+            '<robot name="x"><link name="a"/><joint name="j" type="revolute">'
+            '<parent link="a"/><child link="b"/></joint></robot>',
+            "Joint [j] is of type REVOLUTE but it does not specify limits",
+        ),
+        ("<robot", "XML_ERROR_PARSING_ELEMENT"),
+    ],
+)
+def test_a_bad_urdf_is_one_line_with_urdfdoms_reason(tmp_path, urdf, reason):
+    """urdfdom prints its reasons from C++ straight to stderr; the user reads one line with the first."""
+    path = tmp_path / "bad.urdf"
+    path.write_text(urdf)
+    result = subprocess.run(
+        [sys.executable, "-m", "hcp_bench", "robots", "encode", str(path)], capture_output=True, text=True
+    )
+    assert result.returncode == 2
+    [line] = result.stderr.strip().splitlines()
+    assert line.startswith("hcp-bench: error: not a valid URDF: ") and reason in line
+
+
 def test_unknown_type_is_rejected_by_the_parser():
     result = subprocess.run(
         [sys.executable, "-m", "hcp_bench", "robots", "sample", "--type", "Z", "--out", "x"],

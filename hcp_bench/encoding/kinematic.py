@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio
 from scipy.spatial.transform import Rotation
 
+from hcp_bench.native_output import captured_stderr
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import MAX_JOINTS
 from hcp_bench.robots.urdf import render_urdf
@@ -41,11 +42,23 @@ def euler_xyz(rotation: np.ndarray) -> np.ndarray:
     return angles
 
 
+def _parse_urdf(urdf_text: str) -> pinocchio.Model:
+    """Pinocchio's model of a URDF; a ValueError with urdfdom's own reason for a bad one
+    (which urdfdom would otherwise print to stderr ahead of the error)."""
+    with captured_stderr() as printed:
+        try:
+            return pinocchio.buildModelFromXML(urdf_text)
+        except ValueError as error:
+            failure = error
+    reasons = [line.removeprefix("Error:").strip() for line in printed if not line.startswith("at line")]
+    raise ValueError(f"not a valid URDF: {reasons[0] if reasons else failure}") from failure
+
+
 class KinematicEncoder:
     """The chain of one URDF, ready to encode at q = 0 or at any configuration."""
 
     def __init__(self, urdf_text: str, ee_link: str = "poi") -> None:
-        self.model = pinocchio.buildModelFromXML(urdf_text)
+        self.model = _parse_urdf(urdf_text)
         self.data = self.model.createData()
         if not self.model.existFrame(ee_link):
             links = [f.name for f in self.model.frames if f.type == pinocchio.FrameType.BODY]

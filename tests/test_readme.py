@@ -1,5 +1,7 @@
-"""The README's Python snippets run as written, in order, in one namespace (its SAC example
-crashed as written once, and nothing had run it).
+"""The README cannot rot: its Python snippets run as written, in order, in one namespace (its
+SAC example crashed as written once, and nothing had run it), its shell commands run as
+written (all but the costly ones named in `COSTLY`, with why), and its command templates name
+commands and options that exist.
 
 A prelude gives the names and files the snippets leave to the reader (`q`, `torques`,
 `my_spec`, `env_factory`, `observation`, `test_env`, `my_arm.urdf` with a `tool0` link), and
@@ -72,3 +74,63 @@ def test_the_readme_python_snippets_run(tmp_path, monkeypatch):
             exec(compile(code, f"README.md snippet {index}", "exec"), namespace)
         except Exception as error:
             raise AssertionError(f"README snippet {index} fails:\n{code}") from error
+
+
+COSTLY = {
+    "hcp-bench bank generate --force": "rewrites the frozen bank",
+    "hcp-bench eval --algo oracle --split reacher-E": "the full protocol: 9 pools of 10 x 100 episodes",
+    "hcp-bench plot damping --out damping.png": "needs finished runs of the damping-stress split",
+    "hcp-bench sweep --algos hcp-e,ddpg-her --splits reacher-E --seeds 0-2 --preset cpu --backend local --workers 2": (
+        "hours of training"
+    ),
+}
+"""README commands that are not run as written, and why; every other one is."""
+
+
+def shell_commands() -> list[str]:
+    """The `hcp-bench ...` commands of the README's bash blocks in order (comments cut, `&&`
+    chains split)."""
+    commands = []
+    for language, code in re.findall(r"```(\w*)\n(.*?)```", README.read_text(), re.S):
+        if language == "bash":
+            for line in code.splitlines():
+                line = re.sub(r"\s+#.*$", "", line.strip())
+                commands += [part for part in line.split(" && ") if part.startswith("hcp-bench")]
+    return commands
+
+
+def is_template(command: str) -> bool:
+    """A command with placeholders (NAME, DIR), optional parts ([--seed N]) or alternatives."""
+    return bool(re.search(r"\b[A-Z][A-Z_]+\b|\[|\|", command))
+
+
+def test_every_template_names_a_command_and_options_that_exist(capsys):
+    from hcp_bench.cli import main
+
+    templates = [command for command in shell_commands() if is_template(command)]
+    assert len(templates) >= 8
+    for command in templates:
+        words = command.split()[1:]
+        path = [word.split("|")[0] for word in words[: next(i for i, w in enumerate([*words, "-"]) if w[0] in "-[|")]]
+        with pytest.raises(SystemExit) as exit_:
+            main([*path, "--help"])
+        assert exit_.value.code == 0, command
+        usage = capsys.readouterr().out
+        for option in re.findall(r"(--[a-z][a-z-]*)", command):
+            assert option in usage, f"README: {command!r} uses {option}, which `{' '.join(path)}` lacks"
+
+
+def test_the_readme_shell_commands_run_as_written(tmp_path):
+    """Main job, leaderboard, export, plots and the cheap command-line examples, in README order."""
+    import shlex
+    import subprocess
+    import sys
+
+    runnable = [command for command in shell_commands() if not is_template(command)]
+    assert set(COSTLY) <= set(runnable), set(COSTLY) - set(runnable)  # the exemptions are still in the README
+    for command in [command for command in runnable if command not in COSTLY]:
+        argv = [sys.executable, "-m", "hcp_bench", *shlex.split(command)[1:]]
+        result = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True)
+        assert result.returncode == 0, f"README: {command!r} failed:\n{result.stderr[-2000:]}"
+    assert (tmp_path / "board.md").read_text().count("hcp-e") >= 1  # the smoke run reached the board
+    assert (tmp_path / "curves.png").stat().st_size > 0 and (tmp_path / "zero-shot.png").stat().st_size > 0

@@ -13,6 +13,8 @@ keeps each one's best, so both see the same machine load.
 - `episode`: one training episode on the nominal type-I reacher, 200 env steps with the
   actor acting plus 100 gradient steps: `hcp-e` against SB3 DDPG with its `HerReplayBuffer`
   (4 goals per transition, `future`), the same networks and batch.
+  Then the same with `overlap` (the next episode played in a second process while the
+  learner steps; 6 episodes per call, the first of which cannot overlap).
 - `ppo`: env steps per second while training on the nominal hopper, 8 actors, 256 steps per
   actor and rollout (Table 4 has 2048; shorter keeps the benchmark short, and both sides get
   the same), 5 epochs of minibatches of 512: `ppo` (its actors in 2 worker processes) against
@@ -152,9 +154,10 @@ def sb3_gradient_step(steps: int = 200) -> float:
 
 
 # -- one training episode -------------------------------------------------------------------
-def ours_episode(episodes: int = 3) -> float:
+def ours_episode(episodes: int = 3, overlap: bool = False) -> float:
     hcp_e = get_algorithm("hcp-e")
-    algorithm = hcp_e(dataclasses.replace(hcp_e.preset("paper"), warmup_episodes=1), reacher, seed=0)
+    config = dataclasses.replace(hcp_e.preset("paper"), warmup_episodes=1, overlap=overlap)
+    algorithm = hcp_e(config, reacher, seed=0)
     algorithm.train(Budget(episodes=2))
     started = time.perf_counter()
     algorithm.train(Budget(episodes=episodes))
@@ -231,8 +234,13 @@ def main() -> None:
         print(f"  SB3 / ours {sb3 / ours:.2f}; ours / floor {ours / floor:.2f}")
     if "episode" in parts:
         ours = best(ours_episode, args.repeats)
+        overlapped = best(lambda: ours_episode(episodes=6, overlap=True), args.repeats)
         sb3 = best(sb3_episode, args.repeats)
         print(f"training episode: ours {ours:.2f} s, SB3 DDPG + HER {sb3:.2f} s; SB3 / ours {sb3 / ours:.2f}")
+        print(
+            f"  with overlap: {overlapped:.2f} s ({overlapped / ours:.2f} of the sequential episode); "
+            f"SB3 / ours {sb3 / overlapped:.2f}"
+        )
     if "ppo" in parts:
         ours = max(ours_ppo() for _ in range(args.repeats))
         sb3 = max(sb3_ppo() for _ in range(args.repeats))

@@ -134,3 +134,69 @@ def test_the_optimised_gradient_step_computes_the_textbook_ddpg_update():
     ):
         for a, b in zip(mine.parameters(), theirs.parameters()):
             torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
+
+
+def test_overlapped_episodes_are_played_with_the_weights_from_one_episode_back(monkeypatch):
+    """With `overlap`, episode j is played in the second process with the learner's actor as it
+    was after j - 1 episodes' gradient steps (episodes 0 and 1 with the initial one), and each
+    stored action is what that actor chose (no exploration noise here)."""
+    import dataclasses
+    import multiprocessing
+
+    from hcp_baselines.ddpg_her import collector
+
+    hcp_e = get_algorithm("hcp-e")
+    config = dataclasses.replace(
+        hcp_e.preset("smoke"), overlap=True, warmup_episodes=0, random_action=0.0, action_noise=0.0
+    )
+    algorithm = hcp_e(config, _factory, seed=3)
+    sent, episodes, after = [], [], [{k: v.clone() for k, v in algorithm.actor.state_dict().items()}]
+    start, result = collector.EpisodeProcess.start, collector.EpisodeProcess.result
+    monkeypatch.setattr(
+        collector.EpisodeProcess, "start", lambda self, state, *a: (sent.append(state), start(self, state, *a))
+    )
+    monkeypatch.setattr(collector.EpisodeProcess, "result", lambda self: episodes.append(result(self)) or episodes[-1])
+    algorithm.train(
+        Budget(episodes=4), lambda p: after.append({k: v.clone() for k, v in algorithm.actor.state_dict().items()})
+    )
+    assert algorithm.episodes == 4 and algorithm.steps == sum(steps for _, _, steps in episodes) == 4 * 200
+    assert algorithm.buffer.size > 0 and multiprocessing.active_children() == []
+    assert len(sent) == 4
+    for j, state in enumerate(sent):
+        played_with = after[max(j - 1, 0)]
+        assert all(np.array_equal(state["actor"][k], played_with[k].numpy()) for k in played_with), j
+    player = hcp_e(config, _factory, seed=3)
+    for state, (episode, _, _) in zip(sent, episodes):
+        player._load_acting_state(state)
+        hardware = np.broadcast_to(episode.hardware, (len(episode.state), len(episode.hardware)))
+        inputs = np.concatenate([episode.state, episode.achieved, episode.goal, hardware], axis=1)
+        with torch.no_grad():
+            chosen = player.actor(torch.as_tensor(inputs)).numpy()
+        np.testing.assert_allclose(episode.action, np.clip(chosen, -1, 1), atol=1e-6)
+    moved = [k for k in sent[0]["actor"] if not np.array_equal(sent[0]["actor"][k], sent[3]["actor"][k])]
+    assert moved  # the learner's steps did reach the process
+
+
+def test_hcp_i_plays_overlapped_episodes_with_its_learned_vectors():
+    import dataclasses
+
+    hcp_i = get_algorithm("hcp-i")
+    algorithm = hcp_i(dataclasses.replace(hcp_i.preset("smoke"), overlap=True), _factory, seed=1)
+    state = algorithm._acting_state()
+    assert np.array_equal(state["vectors"], algorithm.embedding.vectors.detach().numpy())
+    algorithm.train(Budget(episodes=3))
+    assert algorithm.episodes == 3 and algorithm.buffer.size > 0
+
+
+def test_a_failure_in_the_episode_process_reaches_the_learner_with_its_traceback(monkeypatch):
+    import dataclasses
+
+    hcp_e = get_algorithm("hcp-e")
+    algorithm = hcp_e(dataclasses.replace(hcp_e.preset("smoke"), overlap=True), _factory)
+
+    def broken(self, robot=None):
+        raise ValueError("the env broke")
+
+    monkeypatch.setattr(type(algorithm), "_collect", broken)  # the forked process inherits it
+    with pytest.raises(RuntimeError, match="(?s)episode process failed.*the env broke"):
+        algorithm.train(Budget(episodes=2))

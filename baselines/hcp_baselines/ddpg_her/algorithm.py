@@ -52,6 +52,10 @@ class DdpgHerConfig:
     """Penalty on the actor's squared output (OpenAI's HER uses 1.0; the reference none)."""
     torch_threads: int = 1
     """Torch threads in this process (the default made training 16x slower on two cores)."""
+    overlap: bool = False
+    """Play the next episode in a second process while the learner takes this one's gradient
+    steps (`hcp_baselines.ddpg_her.collector`): both cores busy, the explorer's weights one
+    episode's gradient steps behind. Off in `paper` (the reference's loop is sequential)."""
 
 
 PAPER = DdpgHerConfig()
@@ -163,22 +167,48 @@ class DdpgHer(Algorithm):
     def train(self, budget: Budget, callback=None) -> None:
         episodes = budget.episodes if budget.episodes is not None else -(-budget.steps // self.episode_steps)
         target_episodes = self.episodes + episodes
+        if self.config.overlap and episodes > 1:
+            self._train_overlapped(target_episodes, callback)
+            return
         while self.episodes < target_episodes:
-            episode, success = self._collect()
-            self.buffer.add(her_transitions(episode, self.env.get_wrapper_attr("compute_reward"), self.rng))
-            losses = [self._gradient_step() for _ in range(self.config.gradient_steps)]
-            self.episodes += 1
-            if callback is not None:
-                critic, actor = np.mean(losses, axis=0) if losses else (np.nan, np.nan)
-                stop = callback(
-                    Progress(
-                        episodes=self.episodes,
-                        steps=self.steps,
-                        metrics={"success": float(success), "critic_loss": critic, "actor_loss": actor},
-                    )
-                )
-                if stop:
+            if self._learn_from(*self._collect(), callback):
+                break
+
+    def _train_overlapped(self, target_episodes: int, callback) -> None:
+        """`train` with the episodes played by an `EpisodeProcess`, one ahead of the learner."""
+        from hcp_baselines.ddpg_her.collector import EpisodeProcess
+
+        player = EpisodeProcess(self)
+        try:
+            player.start(self._acting_state(), self.episodes, int(self.rng.integers(2**31)))
+            while self.episodes < target_episodes:
+                episode, success, steps = player.result()
+                self.steps += steps
+                if self.episodes + 1 < target_episodes:  # the next one plays while this one trains
+                    player.start(self._acting_state(), self.episodes + 1, int(self.rng.integers(2**31)))
+                if self._learn_from(episode, success, callback):
                     break
+        finally:
+            player.close()
+
+    def _learn_from(self, episode: Episode, success: bool, callback) -> bool:
+        """Stores a played episode, takes the gradient steps, reports; True if told to stop."""
+        self.buffer.add(her_transitions(episode, self.env.get_wrapper_attr("compute_reward"), self.rng))
+        losses = [self._gradient_step() for _ in range(self.config.gradient_steps)]
+        self.episodes += 1
+        if callback is None:
+            return False
+        critic, actor = np.mean(losses, axis=0) if losses else (np.nan, np.nan)
+        metrics = {"success": float(success), "critic_loss": critic, "actor_loss": actor}
+        return bool(callback(Progress(episodes=self.episodes, steps=self.steps, metrics=metrics)))
+
+    def _acting_state(self) -> dict[str, Any]:
+        """What an `EpisodeProcess` needs to act as this learner does now: copies (numpy, so
+        nothing goes through shared memory, and later steps do not change them)."""
+        return {"actor": {k: v.detach().cpu().numpy().copy() for k, v in self.actor.state_dict().items()}}
+
+    def _load_acting_state(self, state: dict[str, Any]) -> None:
+        self.actor.load_state_dict({k: torch.from_numpy(v) for k, v in state["actor"].items()})
 
     def _collect(self, robot: Any = None) -> tuple[Episode, bool]:
         """One exploring episode, on the pool's next robot or on `robot` (an id or a spec)."""
@@ -359,6 +389,13 @@ class HcpI(LearnedVectors, DdpgHer):
     def _step_embedding(self) -> None:
         self.table_optimiser.step()
         self.table_optimiser.zero_grad()
+
+    def _acting_state(self) -> dict[str, Any]:
+        return {**super()._acting_state(), "vectors": self.table.vectors.detach().cpu().numpy().copy()}
+
+    def _load_acting_state(self, state: dict[str, Any]) -> None:
+        super()._load_acting_state(state)
+        self.table.vectors.data.copy_(torch.from_numpy(state["vectors"]))
 
     def adapt(self, robots, episodes: int, mode: str = "embedding") -> None:
         """A fresh N(0, 1) vector for each of `robots` (ids or specs), then `episodes` exploring

@@ -129,7 +129,7 @@ def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, 
     (directory / "evaluation.json").unlink()  # as if killed before the test
     rows = read_progress(directory)
     extra = {**rows[-1], "episodes": "10", "steps": "2000"}  # a row without its checkpoint
-    write_progress(directory, [*rows, extra], PROTOCOLS["smoke"])
+    write_progress(directory, [*rows, extra], PROTOCOLS["smoke"].progress_fields())
     assert main(["run", "--resume", str(directory)]) == 0
     assert [row["episodes"] for row in read_progress(directory)] == ["5"]
     assert "resuming" in capsys.readouterr().out

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import dataclasses
 import time
 from pathlib import Path
 
@@ -33,6 +32,7 @@ import numpy as np
 
 import hcp_bench  # noqa: F401  (registers the env ids)
 from hcp_bench.algorithms import Budget, get_algorithm
+from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.robots.ranges import MANIPULATOR_NOMINAL_LENGTHS
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import robot_type
@@ -98,17 +98,6 @@ def evaluate(agent, env, task: str) -> tuple[float, float]:
     return float(np.mean([i["is_success"] for i in infos])), float(np.mean([i["distance"] for i in infos]))
 
 
-def _override(config, assignments: list[str]):
-    changes = {}
-    fields = {field.name: field for field in dataclasses.fields(config)}
-    for assignment in assignments:
-        name, _, value = assignment.partition("=")
-        if name not in fields:
-            raise SystemExit(f"--set {assignment}: {type(config).__name__} has no field {name!r}")
-        changes[name] = type(getattr(config, name))(value)
-    return dataclasses.replace(config, **changes)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=("reacher", "hopper"), default="reacher")
@@ -122,7 +111,7 @@ def main() -> None:
     parser.add_argument("--out", default="runs/single-robot")
     args = parser.parse_args()
     algorithm_class = get_algorithm(args.algo)
-    config = _override(algorithm_class.preset(args.preset), args.set)
+    config = with_overrides(algorithm_class.preset(args.preset), args.set)
     hopper = args.task == "hopper"
     every = args.eval_every or (49_152 if hopper else 100)
     prefix = ["hopper"] if hopper else []

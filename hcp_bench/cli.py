@@ -143,6 +143,7 @@ def _run(args: argparse.Namespace) -> None:
             out=Path(args.out),
             task=args.task,
             device=args.device,
+            overrides=tuple(args.set),
             **({"budget": budget} if budget is not None else {}),
         )
         plan = plan_run(request)
@@ -463,6 +464,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     budget.add_argument("--steps", type=int, help="training env steps")
     run.add_argument("--seed", type=int, default=0, help="the run's seed")
+    run.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="change a field of the preset's config (repeatable), e.g. --set overlap=true",
+    )
     run.add_argument("--eval-every", type=int, help="validate every N episodes (or steps); default: the preset's")
     run.add_argument("--val-robots", type=int, help="robots of the val pool per validation; default: the preset's")
     run.add_argument(

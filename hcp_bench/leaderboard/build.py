@@ -187,7 +187,7 @@ def _training_seconds(run: dict[str, Any], evaluation: dict[str, Any]) -> float:
 
 def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
     """The `hcp-bench run` line for each seed (N in the seeds listed), with the protocol's
-    settings where they differ from the preset's."""
+    settings where they differ from the preset's and the config's `--set` changes."""
     from hcp_bench.runner.train import PROTOCOLS
 
     budget = run.get("budget", {})
@@ -204,6 +204,9 @@ def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
             parts.append(f"--eval-every {protocol[every]}")
         if protocol.get("val_robots", default.val_robots) != default.val_robots:
             parts.append(f"--val-robots {protocol['val_robots']}")
+        if protocol.get("zero_shot_pools"):
+            parts.append(f"--zero-shot {','.join(protocol['zero_shot_pools'])}")
+    parts += [f"--set {assignment}" for assignment in run.get("overrides", ())]
     seed_list = sorted(seeds)
     parts.append("--seed N" if len(seed_list) > 1 else f"--seed {seed_list[0]}")
     command = " ".join(parts)

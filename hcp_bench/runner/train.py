@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
+from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import get_task
 from hcp_bench.files import atomic_path
@@ -110,6 +111,8 @@ class RunRequest:
     device: str = "auto"
     protocol: Protocol | None = None
     """None: the preset's (`PROTOCOLS`)."""
+    overrides: tuple[str, ...] = ()
+    """`FIELD=VALUE` changes to the preset's config (`--set`), applied in order."""
 
     @property
     def directory(self) -> Path:
@@ -170,7 +173,7 @@ class RunPlan:
 def plan_run(request: RunRequest) -> RunPlan:
     """Resolves `request`'s algorithm, preset and task; a ValueError names whichever is wrong."""
     algorithm_class = get_algorithm(request.algorithm)
-    config = algorithm_class.preset(request.preset)
+    config = with_overrides(algorithm_class.preset(request.preset), request.overrides)
     pools = load_split(request.split).pools
     unknown = [pool for pool in request.sizes.zero_shot_pools if pool not in pools or pool in ("train", "val")]
     if unknown:
@@ -359,6 +362,7 @@ def _request_of(info: dict[str, Any], directory: Path) -> RunRequest:
         task=info["task"],
         device=info.get("requested_device", "auto"),
         protocol=Protocol(**info["protocol"]) if "protocol" in info else None,
+        overrides=tuple(info.get("overrides", ())),
     )
 
 
@@ -405,6 +409,7 @@ def _provenance(request: RunRequest, algorithm_class, config, task: str, device:
         "distribution": registration.distribution if registration else None,
         "distribution_version": registration.version if registration else None,
         "preset": request.preset,
+        "overrides": list(request.overrides),
         "config": dataclasses.asdict(config),
         "split": request.split,
         "split_sha256": split_sha256(request.split),

@@ -136,3 +136,12 @@ def test_the_command_names_protocol_settings_off_the_preset_and_wall_time_falls_
     (row,) = leaderboard_rows(tmp_path)
     assert row["command"].endswith("--episodes 100 --val-robots 20 --seed 0") and "--eval-every" not in row["command"]
     assert row["wall_seconds"] == 42.5
+
+
+def test_the_command_carries_zero_shot_pools_and_config_changes(tmp_path):
+    directory = _fake_run(tmp_path, "a", 0, [0.5])
+    run = json.loads((directory / "run.json").read_text())
+    protocol = {"every_episodes": 500, "val_robots": 50, "zero_shot_pools": ["test:E", "test:A"]}
+    (directory / "run.json").write_text(json.dumps({**run, "protocol": protocol, "overrides": ["overlap=true"]}))
+    (row,) = leaderboard_rows(tmp_path)
+    assert "--zero-shot test:E,test:A" in row["command"] and "--set overlap=true" in row["command"]

@@ -154,6 +154,22 @@ def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_pat
     assert read_progress(directory) == rows  # the columns are kept by a resumed run
 
 
+def test_set_changes_the_presets_config_and_resume_keeps_it(tmp_path, capsys):
+    from hcp_bench.runner.train import _request_of, info_of, plan_run
+
+    argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]
+    assert main([*argv, "--set", "overlap=maybe"]) == 2
+    assert "does not read as bool" in capsys.readouterr().err
+    assert main([*argv, "--set", "ovrelap=true"]) == 2
+    assert "did you mean overlap" in capsys.readouterr().err
+    assert main([*argv, "--set", "overlap=true", "--set", "gradient_steps=3"]) == 0
+    directory = tmp_path / "hcp-e-reacher-E-seed0"
+    info = info_of(directory)
+    assert info["overrides"] == ["overlap=true", "gradient_steps=3"]
+    assert info["config"]["overlap"] is True and info["config"]["gradient_steps"] == 3
+    assert plan_run(_request_of(info, directory)).config.overlap is True  # what a resume before a checkpoint builds
+
+
 @pytest.mark.parametrize(
     "setup, message",
     [

@@ -269,7 +269,7 @@ def _plot(args: argparse.Namespace) -> None:
         raise UserError(f"plot {args.kind} needs --split")
     with reading_user_input():  # no matching runs
         if args.kind == "curves":
-            path = plots.learning_curves(Path(args.runs), args.split, out)
+            path = plots.learning_curves(Path(args.runs), args.split, out, pool=args.pool)
         elif args.kind == "zero-shot":
             path = plots.zero_shot(Path(args.runs), args.split, out)
         else:
@@ -551,6 +551,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning curves, zero-shot success per test pool, or the damping-stress violins",
     )
     plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot)")
+    plot.add_argument("--pool", default="val", help="curves: val, or a test pool the runs scored (run --zero-shot)")
     plot.add_argument("--runs", default="runs", help="folder of run directories")
     plot.add_argument("--out", required=True, help="the PNG to write")
     plot.set_defaults(run=_plot)

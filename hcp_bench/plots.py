@@ -1,8 +1,9 @@
 """`hcp-bench plot`: learning curves, zero-shot success per robot type, damping-stress violins.
 
-- `learning_curves(runs, split)`: the validation score of `progress.csv` against episodes (or
-  steps), one line per algorithm: the mean over its seeds, with a band from the lowest to the
-  highest seed where there are several (seeds are compared at the x values they share).
+- `learning_curves(runs, split, pool="val")`: the validation score of `progress.csv` (or, for
+  a test pool, its zero-shot column from `run --zero-shot`) against episodes (or steps), one
+  line per algorithm: the mean over its seeds, with a band from the lowest to the highest seed
+  where there are several (seeds are compared at the x values they share).
 - `zero_shot(runs, split)`: the final test of `evaluation.json`, one group of bars per test
   pool (the held-out type first), one bar per algorithm: the mean over its seeds' trials, with
   the trials' standard deviation as the error bar.
@@ -43,22 +44,24 @@ def _percent(metric: str) -> tuple[float, str]:
     return (100.0, "success (%)") if metric == "success" else (1.0, "return")
 
 
-def learning_curves(runs: Path, split: str, out: Path) -> Path:
+def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Path:
     curves: dict[str, list[dict[int, float]]] = defaultdict(list)
     metric, unit = "success", "episodes"
+    column = "val_score" if pool == "val" else f"{pool}_score"
     for directory, info in _runs(runs, split):
         path = directory / "progress.csv"
         if not path.is_file():
             continue
         with path.open() as stream:
             rows = list(csv.DictReader(stream))
-        if not rows:
+        if not rows or column not in rows[0]:
             continue
         unit = "steps" if info["budget"].get("steps") is not None else "episodes"
         metric = rows[0]["val_metric"]
-        curves[info["algorithm"]].append({int(row[unit]): float(row["val_score"]) for row in rows})
+        curves[info["algorithm"]].append({int(row[unit]): float(row[column]) for row in rows})
     if not curves:
-        raise ValueError(f"no run of split {split!r} with a progress.csv under {runs}")
+        scored = "a progress.csv" if pool == "val" else f"{pool} scored as it trained (run --zero-shot {pool})"
+        raise ValueError(f"no run of split {split!r} with {scored} under {runs}")
     scale, label = _percent(metric)
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(7, 4.5))
@@ -68,7 +71,8 @@ def learning_curves(runs: Path, split: str, out: Path) -> Path:
         line = axes.plot(shared, values.mean(axis=0), label=f"{algorithm} ({len(seeds)} seeds)")[0]
         if len(seeds) > 1:
             axes.fill_between(shared, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
-    axes.set(xlabel=f"training {unit}", ylabel=f"validation {label}", title=f"{split}: learning curves")
+    which = "validation" if pool == "val" else f"zero-shot {pool}"
+    axes.set(xlabel=f"training {unit}", ylabel=f"{which} {label}", title=f"{split}: learning curves")
     axes.legend()
     axes.grid(alpha=0.3)
     return _save(figure, out)

@@ -32,6 +32,19 @@ def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys):
         assert _drawn(out)
 
 
+def test_zero_shot_curves_come_from_the_runs_that_scored_the_pool(tmp_path, capsys):
+    directory = _fake_run(tmp_path, "hcp-e-0", 0, [0.5])
+    (directory / "progress.csv").write_text(
+        "episodes,steps,wall_seconds,val_score,val_metric,test:E_score\n500,1e5,9,0.2,success,0.1\n1000,2e5,18,0.5,success,0.3\n"
+    )
+    _with_progress(_fake_run(tmp_path, "ddpg-0", 0, [0.1], algorithm="ddpg-her"), [(500, 0.0)])  # no test:E column
+    out = tmp_path / "zero-shot-curves.png"
+    argv = ["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]
+    assert main([*argv, "--pool", "test:E"]) == 0 and _drawn(out)
+    assert main([*argv, "--pool", "test:A"]) == 2
+    assert "run --zero-shot test:A" in capsys.readouterr().err
+
+
 def test_damping_violins_show_each_damping_range(tmp_path):
     pools = ["test:damping-0.01-2", "test:damping-2-10", "test:damping-40-50"]
     for seed in (0, 1):

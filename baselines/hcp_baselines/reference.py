@@ -19,6 +19,7 @@ class _Untrained(Algorithm):
 
     presets = {"smoke": NoConfig(), "cpu": NoConfig(), "paper": NoConfig()}
     learns = False
+    repeatable = True
 
     def __init__(self, config: NoConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
         super().__init__(config, env_factory, seed=seed, device=device)
@@ -43,7 +44,9 @@ class ZeroAction(_Untrained):
 
 
 class RandomActions(_Untrained):
-    """Uniformly random actions within the action space, drawn from the algorithm's seed."""
+    """Uniformly random actions within the action space, drawn from the algorithm's seed; each
+    `agent(env)` (one per tested pool) draws from a fresh generator of that seed, so a pool's
+    result does not depend on the pools tested before it."""
 
     name = "random"
     conditions_on = "nothing: uniform random actions"
@@ -55,3 +58,8 @@ class RandomActions(_Untrained):
     def act(self, observation: Any) -> np.ndarray:
         low, high = self.action_space.low, self.action_space.high
         return self.rng.uniform(low, high).astype(self.action_space.dtype)
+
+    def agent(self, env) -> RandomActions:
+        fresh = RandomActions.__new__(RandomActions)
+        fresh.__dict__.update(self.__dict__, rng=np.random.default_rng(self.seed))
+        return fresh

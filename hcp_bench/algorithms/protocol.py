@@ -93,6 +93,10 @@ class Algorithm(ABC):
     """The `HardwareObservation` kind its observations need, or None for none."""
     learns: ClassVar[bool] = True
     """False for the reference rows (oracle, zero-action, random): evaluated without training."""
+    repeatable: ClassVar[bool] = False
+    """For an algorithm that learns nothing: True if its agent acts the same on the same robots
+    and reset seeds whatever it did before (a fresh agent per `agent(env)`), so that a pool's
+    test result can be reused by every split that tests the same robots."""
     Config: ClassVar[type] = NoConfig
     presets: ClassVar[Mapping[str, Any]] = {}
     """Named configs: `paper` (the reference's settings), `cpu` (for two cores), `smoke` (seconds)."""

@@ -19,6 +19,7 @@ class OracleAlgorithm(Algorithm):
     conditions_on = "the true robot model and simulator state (model-based controller, no learning)"
     presets = {"smoke": NoConfig(), "cpu": NoConfig(), "paper": NoConfig()}
     learns = False
+    repeatable = True  # a fresh controller (and generator) per env
 
     def train(self, budget: Budget, callback=None) -> None:
         """Nothing to learn."""

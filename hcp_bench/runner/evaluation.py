@@ -77,6 +77,14 @@ class PoolResult:
         data.update(mean=self.mean, std=self.std)
         return data
 
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PoolResult:
+        trials = tuple(
+            TrialResult(tuple(t["robots"]), float(t["score"]), float(t["distance"]), float(t["length"]))
+            for t in data["trials"]
+        )
+        return cls(data["split"], data["pool"], data["task"], data["metric"], int(data["seed"]), trials)
+
 
 def trial_robots(split: str, pool: str, trials: int, robots: int) -> list[tuple[str, ...]]:
     """The robot ids of each trial: consecutive blocks of the pool's frozen order."""

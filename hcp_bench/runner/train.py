@@ -292,10 +292,8 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         )
     progress_bar.close()
     algorithm.save(directory / "checkpoint.pt")
-    results = [
-        evaluate_pool(algorithm, request.split, pool, plan.task, trials=sizes.test_trials, robots=sizes.test_robots)
-        for pool in pools_to_test(request.split)
-    ]
+    tests = [tested(algorithm, request, plan.task, pool, report) for pool in pools_to_test(request.split)]
+    results = [result for result, _ in tests]
     training_seconds = float(rows[-1]["wall_seconds"]) if rows else 0.0
     write_json(
         directory / "evaluation.json",
@@ -306,12 +304,66 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             "training_seconds": training_seconds,
             "finished_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "results": [r.to_dict() for r in results],
+            "reused_pools": [result.pool for result, reused in tests if reused],
         },
     )
     for result in results:
         report(result.summary())
     report(f"finished {directory} in {(time.perf_counter() - started) / 60:.1f} min")
     return directory
+
+
+REUSED_RESULTS = ".reused-results"
+"""The folder, beside the run directories, of the test results that other splits may reuse."""
+
+
+def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, report=print):
+    """The final test of `pool` under the request's protocol, and whether it was reused.
+
+    For a `repeatable` algorithm that learns nothing (oracle, zero-action, random) the result
+    depends only on the robots, reset seeds, task and code, not on the split: it is stored in
+    `OUT/.reused-results/` under a key of all of them and reused by any split that tests the
+    same robots (reacher-E's and reacher-H's `test:A` are the same 1000 robots), which saves
+    half or more of a reference sweep. The same trials, from a clean checkout only (a
+    `+dirty` commit is never reused)."""
+    from hcp_bench.runner.evaluation import PoolResult, evaluate_pool
+
+    sizes = request.sizes
+    key = _reuse_key(algorithm, request, task, pool)
+    store = Path(request.out) / REUSED_RESULTS / f"{key}.json" if key else None
+    if store is not None and store.is_file():
+        result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
+        report(f"{pool}: reused {store} (the same robots, seeds and code)")
+        return result, True
+    result = evaluate_pool(algorithm, request.split, pool, task, trials=sizes.test_trials, robots=sizes.test_robots)
+    if store is not None:
+        write_json(store, result.to_dict())
+    return result, False
+
+
+def _reuse_key(algorithm: Algorithm, request: RunRequest, task: str, pool: str) -> str | None:
+    """What a reusable test result depends on, hashed; None where it may not be reused."""
+    import hashlib
+
+    import hcp_bench
+    from hcp_bench.envs.tasks import get_task
+    from hcp_bench.runner.evaluation import HOPPER_TEST_STEPS, trial_robots
+
+    commit = git_commit()
+    if algorithm.learns or not type(algorithm).repeatable or commit is None or commit.endswith("+dirty"):
+        return None
+    sizes = request.sizes
+    definition = get_task(task)
+    parts = {
+        "algorithm": algorithm.name,
+        "seed": algorithm.seed,
+        "task": [definition.env_id, dict(definition.kwargs)],
+        "bank": load_split(request.split).bank_sha256,
+        "robots": trial_robots(request.split, pool, sizes.test_trials, sizes.test_robots),
+        "hopper_steps": HOPPER_TEST_STEPS,
+        "hcp_bench": [hcp_bench.__version__, commit],
+    }
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=list).encode()).hexdigest()
 
 
 def counted(algorithm: Algorithm, unit: str) -> int | None:

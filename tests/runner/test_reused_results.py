@@ -1,0 +1,51 @@
+"""The reference rows' test results depend on the robots, seeds, task and code alone, so a
+split that tests the same robots as another reuses them (reacher-E and reacher-H test the same
+nine pools)."""
+
+import json
+
+import pytest
+
+from hcp_bench.algorithms import get_algorithm
+from hcp_bench.runner import evaluate_pool, training_env_factory
+from hcp_bench.runner.train import REUSED_RESULTS, RunRequest, run_training
+
+
+@pytest.mark.parametrize("name", ["zero-action", "random", "oracle"])
+def test_a_reference_rows_result_on_a_pool_is_the_same_from_either_split_and_after_other_pools(name):
+    algorithm_class = get_algorithm(name)
+    results = []
+    for split, before in (("reacher-E", None), ("reacher-H", "test:B")):
+        algorithm = algorithm_class(
+            algorithm_class.preset("smoke"), training_env_factory(algorithm_class, split, "reacher")
+        )
+        if before:  # another pool first: the result must not depend on it
+            evaluate_pool(algorithm, split, before, "reacher", trials=1, robots=2)
+        results.append(evaluate_pool(algorithm, split, "test:A", "reacher", trials=2, robots=2))
+    assert results[0].trials == results[1].trials
+
+
+def _evaluation(out, name, split):
+    return json.loads((out / f"{name}-{split}-seed0" / "evaluation.json").read_text())
+
+
+def test_a_second_split_reuses_the_results_of_the_pools_it_shares(tmp_path, monkeypatch):
+    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
+    lines = []
+    for split in ("reacher-E", "reacher-H"):
+        run_training(RunRequest(algorithm="zero-action", split=split, out=tmp_path), report=lines.append)
+    first, second = _evaluation(tmp_path, "zero-action", "reacher-E"), _evaluation(tmp_path, "zero-action", "reacher-H")
+    assert first["reused_pools"] == [] and sorted(second["reused_pools"]) == sorted(r["pool"] for r in first["results"])
+    by_pool = {r["pool"]: r for r in first["results"]}
+    for result in second["results"]:
+        assert result["split"] == "reacher-H" and result["trials"] == by_pool[result["pool"]]["trials"]
+    assert sum("reused" in line for line in lines) == 9
+
+
+def test_nothing_is_reused_from_a_checkout_with_changes_or_for_a_learned_policy(tmp_path, monkeypatch):
+    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc+dirty")
+    for split in ("reacher-E", "reacher-H"):
+        run_training(RunRequest(algorithm="zero-action", split=split, out=tmp_path), report=lambda line: None)
+    assert _evaluation(tmp_path, "zero-action", "reacher-H")["reused_pools"] == []
+    assert not (tmp_path / REUSED_RESULTS).exists()
+    assert not get_algorithm("hcp-e").repeatable

@@ -89,6 +89,8 @@ PROTOCOLS = {
 """Per preset; `cpu` and `paper` test with the paper's 10 trials of 100 robots. Validating 50
 robots every 500 episodes costs a manipulator run at most 10 % more env steps; on the hopper
 (validation episodes of up to 1000 steps every 98,304 steps) up to half as many again."""
+PLAIN_PROGRESS_SECONDS = 60.0
+"""Without a progress bar (`--quiet`, or stdout not a terminal), a plain line this often."""
 VALIDATION_HOPPER_STEPS = 1000
 """A validation episode on the hopper is as long as a training one; the final test's are 2048."""
 VALIDATION_SEED = 1_000_000
@@ -247,14 +249,23 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     if bar:
         report = progress_bar.write  # lines above the bar
     recent: list[float] = []
+    last_line = [time.perf_counter()]
 
     def on_progress(update: Progress) -> None:
-        progress_bar.update((update.steps if by_steps else update.episodes) - progress_bar.n)
+        count = update.steps if by_steps else update.episodes
+        progress_bar.update(count - progress_bar.n)
         score = update.metrics.get("success", update.metrics.get("return"))
+        name = "success" if "success" in update.metrics else "return"
         if score is not None and np.isfinite(score):
             recent[:] = [*recent[-99:], float(score)]
-            name = "success" if "success" in update.metrics else "return"
             progress_bar.set_postfix({f"recent {name}": f"{np.mean(recent):.3g}"}, refresh=False)
+        now = time.perf_counter()
+        if not bar and now - last_line[0] >= PLAIN_PROGRESS_SECONDS:  # plain lines between validations
+            last_line[0] = now
+            wall = now - started
+            left = wall / max(count, 1) * (target - count)
+            scored = f"  recent {name} {np.mean(recent):.3g}" if recent else ""
+            report(f"{unit} {count}/{target}{scored}  {wall / 60:.1f} min, about {left / 60:.1f} min left")
 
     while algorithm.learns and done < target:
         done = train_chunk(algorithm, unit, min(every, target - done), done, on_progress)

@@ -135,6 +135,16 @@ def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, 
     assert "resuming" in capsys.readouterr().out
 
 
+def test_without_a_bar_plain_lines_show_progress_between_validations(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr("hcp_bench.runner.train.PLAIN_PROGRESS_SECONDS", 0.0)  # a line after every episode
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "3", "--quiet", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    progress = [line for line in lines if line.startswith("episodes ") and "recent success" in line]
+    assert [line.split()[1] for line in progress] == ["1/3", "2/3", "3/3"]
+    assert all("min left" in line for line in progress)
+
+
 def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_path, capsys):
     from hcp_bench.runner.train import read_progress
 

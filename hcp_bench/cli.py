@@ -130,7 +130,7 @@ def _run(args: argparse.Namespace) -> None:
         if any(v is not None and v < 1 for v in (args.eval_every, args.val_robots)):
             raise ValueError("--eval-every and --val-robots must be at least 1")
         unit = "every_steps" if args.steps is not None else "every_episodes"
-        zero_shot = tuple(p.strip() for p in args.zero_shot.split(",") if p.strip()) if args.zero_shot else None
+        zero_shot = _pool_list(args.zero_shot) or None
         protocol = PROTOCOLS[args.preset].with_changes(
             **{unit: args.eval_every, "val_robots": args.val_robots, "zero_shot_pools": zero_shot}
         )
@@ -174,6 +174,11 @@ def _finetune(args: argparse.Namespace) -> None:
         except CannotRun as error:
             raise UserError(str(error)) from error
     print(directory)
+
+
+def _pool_list(text: str | None) -> tuple[str, ...]:
+    """`--zero-shot test:E,test:A` as a tuple (empty when not given)."""
+    return tuple(name.strip() for name in (text or "").split(",") if name.strip())
 
 
 def _show_bar(args: argparse.Namespace) -> bool:
@@ -292,6 +297,8 @@ def _sweep(args: argparse.Namespace) -> None:
             budget=budget,
             out=Path(args.out),
             task=args.task,
+            zero_shot=_pool_list(args.zero_shot),
+            overrides=args.set,
         )
         print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
         outcomes = sweep(
@@ -476,7 +483,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--zero-shot",
         metavar="POOLS",
-        help="test pools (comma-separated, e.g. test:E) also scored at every validation, for zero-shot curves",
+        help="test pools (comma-separated, e.g. test:E; held-out: the split's own) also scored at every "
+        "validation, for zero-shot curves",
     )
     run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
@@ -536,6 +544,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep_budget = sweep.add_mutually_exclusive_group()
     sweep_budget.add_argument("--episodes", type=int, help="training episodes per run (default: 10)")
     sweep_budget.add_argument("--steps", type=int, help="training env steps per run")
+    sweep.add_argument("--zero-shot", metavar="POOLS", help="as run's; held-out: each split's held-out pool")
+    sweep.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="as run's, for every run")
     sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="a process pool here, or Ray")
     sweep.add_argument("--address", help="a Ray cluster's address (default: start a local Ray instance)")
     sweep.add_argument("--workers", type=int, default=2, help="runs at once (local processes, or local Ray CPUs)")

@@ -55,9 +55,14 @@ def sweep_requests(
     budget: Budget | None = None,
     out: Path = Path("runs"),
     task: str | None = None,
+    zero_shot: Sequence[str] = (),
+    overrides: Sequence[str] = (),
 ) -> list[RunRequest]:
-    """Every combination, checked (unknown algorithm, split, task or preset: a ValueError)."""
-    from hcp_bench.runner.train import plan_run
+    """Every combination, checked (unknown algorithm, split, task or preset, a test pool a
+    split lacks, a `--set` field an algorithm lacks: a ValueError). `zero_shot` pools are
+    scored as each run trains (`held-out`: each split's own held-out pool); `overrides` are
+    every run's `--set`."""
+    from hcp_bench.runner.train import PROTOCOLS, plan_run
 
     requests = []
     for algorithm in algorithms:
@@ -70,10 +75,11 @@ def sweep_requests(
                     seed=seed,
                     out=Path(out),
                     task=task,
+                    protocol=PROTOCOLS[preset].with_changes(zero_shot_pools=tuple(zero_shot)) if zero_shot else None,
+                    overrides=tuple(overrides),
                     **({"budget": budget} if budget is not None else {}),
                 )
-                plan_run(request)  # fails here, before anything runs, on a bad name
-                requests.append(request)
+                requests.append(plan_run(request).request)  # fails here, before anything runs, on a bad name
     return requests
 
 

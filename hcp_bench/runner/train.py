@@ -28,7 +28,7 @@ import json
 import platform
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -74,6 +74,23 @@ class Protocol:
     def progress_fields(self) -> tuple[str, ...]:
         """The columns of `progress.csv` under this protocol."""
         return PROGRESS_FIELDS + tuple(zero_shot_column(pool) for pool in self.zero_shot_pools)
+
+
+HELD_OUT = "held-out"
+"""Names the split's first test pool, its held-out type's (`test:E` in reacher-E), in
+`--zero-shot`: one word for every split of a sweep."""
+
+
+def zero_shot_pools(split: str, names: Sequence[str]) -> tuple[str, ...]:
+    """`names` with `held-out` replaced by the split's held-out test pool; a ValueError for a
+    name that is not one of the split's test pools."""
+    pools = load_split(split).pools
+    tests = [pool for pool in pools if pool.startswith("test:")]
+    resolved = tuple(dict.fromkeys(tests[0] if name == HELD_OUT else name for name in names))
+    unknown = [pool for pool in resolved if pool not in tests]
+    if unknown:
+        raise ValueError(f"split {split!r} has no test pool {unknown[0]!r}; its test pools are {tests}")
+    return resolved
 
 
 def zero_shot_column(pool: str) -> str:
@@ -176,11 +193,9 @@ def plan_run(request: RunRequest) -> RunPlan:
     """Resolves `request`'s algorithm, preset and task; a ValueError names whichever is wrong."""
     algorithm_class = get_algorithm(request.algorithm)
     config = with_overrides(algorithm_class.preset(request.preset), request.overrides)
-    pools = load_split(request.split).pools
-    unknown = [pool for pool in request.sizes.zero_shot_pools if pool not in pools or pool in ("train", "val")]
-    if unknown:
-        tests = [pool for pool in pools if pool.startswith("test:")]
-        raise ValueError(f"split {request.split!r} has no test pool {unknown[0]!r}; its test pools are {tests}")
+    resolved = zero_shot_pools(request.split, request.sizes.zero_shot_pools)
+    if resolved != request.sizes.zero_shot_pools:  # `held-out` named
+        request = dataclasses.replace(request, protocol=request.sizes.with_changes(zero_shot_pools=resolved))
     return RunPlan(request, algorithm_class, config, split_task(request.split, request.task))
 
 

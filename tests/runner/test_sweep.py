@@ -35,6 +35,37 @@ def test_an_unknown_name_fails_before_anything_runs(tmp_path, capsys):
     assert "ppo" in capsys.readouterr().err and not list(tmp_path.iterdir())
 
 
+def test_held_out_names_each_splits_own_pool_and_set_reaches_every_run(tmp_path, capsys):
+    requests = sweep_requests(
+        ["hcp-e", "ddpg-her"],
+        ["reacher-E", "reacher-H"],
+        [0],
+        zero_shot=["held-out", "test:A"],
+        overrides=["overlap=true"],
+    )
+    assert {(r.split, r.sizes.zero_shot_pools) for r in requests} == {
+        ("reacher-E", ("test:E", "test:A")),
+        ("reacher-H", ("test:H", "test:A")),
+    }
+    assert all(r.overrides == ("overlap=true",) for r in requests)
+    argv = ["sweep", "--algos", "hcp-e,ppo", "--splits", "reacher-E", "--set", "overlap=true", "--out", str(tmp_path)]
+    assert main(argv) == 2  # ppo has no field overlap: refused before anything runs
+    assert "no field 'overlap'" in capsys.readouterr().err and not list(tmp_path.iterdir())
+    argv = [
+        "sweep",
+        "--algos",
+        "hcp-e",
+        "--splits",
+        "reacher-E,hopper",
+        "--zero-shot",
+        "test:E",
+        "--out",
+        str(tmp_path),
+    ]
+    assert main(argv) == 2
+    assert "split 'hopper' has no test pool 'test:E'" in capsys.readouterr().err
+
+
 def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_board(tmp_path, capsys):
     runs, boards = tmp_path / "runs", tmp_path / "boards"
     argv = ["sweep", "--algos", "zero-action,random", "--splits", "hopper", "--seeds", "0-1", "--steps", "1"]

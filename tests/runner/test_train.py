@@ -152,7 +152,7 @@ def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_pat
     assert main([*argv, "--zero-shot", "test:Q"]) == 2  # not a pool of the split: nothing is written
     assert "its test pools are ['test:E'" in capsys.readouterr().err
     assert not (tmp_path / "hcp-e-reacher-E-seed0").exists()
-    assert main([*argv, "--zero-shot", "test:E,test:A", "--eval-every", "5"]) == 0
+    assert main([*argv, "--zero-shot", "held-out,test:A", "--eval-every", "5"]) == 0  # held-out: test:E here
     directory = tmp_path / "hcp-e-reacher-E-seed0"
     rows = read_progress(directory)
     assert [row["episodes"] for row in rows] == ["5", "10"]

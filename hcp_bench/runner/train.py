@@ -361,7 +361,16 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
         result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
         report(f"{pool}: reused {store} (the same robots, seeds and code)")
         return result, True
-    result = evaluate_pool(algorithm, request.split, pool, task, trials=sizes.test_trials, robots=sizes.test_robots)
+    last_line = [time.perf_counter()]
+
+    def progress(done: int, total: int) -> None:  # a 10 x 100 test takes minutes to hours: say where it is
+        if time.perf_counter() - last_line[0] >= PLAIN_PROGRESS_SECONDS:
+            last_line[0] = time.perf_counter()
+            report(f"testing {pool}: episode {done}/{total}")
+
+    result = evaluate_pool(
+        algorithm, request.split, pool, task, trials=sizes.test_trials, robots=sizes.test_robots, progress=progress
+    )
     if store is not None:
         write_json(store, result.to_dict())
     return result, False

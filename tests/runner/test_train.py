@@ -143,6 +143,7 @@ def test_without_a_bar_plain_lines_show_progress_between_validations(tmp_path, c
     progress = [line for line in lines if line.startswith("episodes ") and "recent success" in line]
     assert [line.split()[1] for line in progress] == ["1/3", "2/3", "3/3"]
     assert all("min left" in line for line in progress)
+    assert "testing test:E: episode 1/2" in lines and "testing test:I: episode 2/2" in lines  # the final test too
 
 
 def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_path, capsys):

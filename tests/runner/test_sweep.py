@@ -71,7 +71,7 @@ def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_boa
     argv = ["sweep", "--algos", "zero-action,random", "--splits", "hopper", "--seeds", "0-1", "--steps", "1"]
     argv += ["--out", str(runs), "--boards", str(boards), "--workers", "2"]
     assert main(argv) == 0
-    assert sorted(path.name for path in runs.iterdir()) == [
+    assert sorted(path.parent.name for path in runs.glob("*/run.json")) == [
         "random-hopper-seed0",
         "random-hopper-seed1",
         "zero-action-hopper-seed0",

@@ -75,7 +75,11 @@ def sweep_requests(
                     seed=seed,
                     out=Path(out),
                     task=task,
-                    protocol=PROTOCOLS[preset].with_changes(zero_shot_pools=tuple(zero_shot)) if zero_shot else None,
+                    protocol=(
+                        PROTOCOLS[preset].with_changes(zero_shot_pools=tuple(zero_shot))
+                        if zero_shot and preset in PROTOCOLS  # an unknown preset: plan_run names it
+                        else None
+                    ),
                     overrides=tuple(overrides),
                     **({"budget": budget} if budget is not None else {}),
                 )

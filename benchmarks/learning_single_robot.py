@@ -34,36 +34,22 @@ import hcp_bench  # noqa: F401  (registers the env ids)
 from hcp_bench.algorithms import Budget, get_algorithm
 from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.robots.ranges import MANIPULATOR_NOMINAL_LENGTHS
+from hcp_bench.robots.sampling import uniform_robot
 from hcp_bench.robots.spec import RobotSpec
-from hcp_bench.robots.types import robot_type
 from hcp_bench.wrappers import HardwareObservation
 
 GOALS = 20
 HOPPER_EPISODES = 10
 
 
-def uniform_robot(kind_name: str, robot_id: str, lengths: dict, damping: float, friction: float, armature: float):
-    """A robot of `kind_name` with `lengths` and the same dynamics on every joint, mass scale 1."""
-    kind = robot_type(kind_name)
-    return RobotSpec(
-        robot_id=robot_id,
-        family=kind.family,
-        robot_type=kind_name,
-        link_lengths=lengths,
-        damping=(damping,) * kind.dof,
-        friction=(friction,) * kind.dof,
-        armature=(armature,) * kind.dof,
-        mass_scale={link: 1.0 for link in kind.mass_links},
+def calibration_robot() -> RobotSpec:
+    return uniform_robot(
+        "I", "I-calibration", damping=1.0, friction=0.3, armature=0.1, lengths=dict(MANIPULATOR_NOMINAL_LENGTHS)
     )
 
 
-def calibration_robot() -> RobotSpec:
-    return uniform_robot("I", "I-calibration", dict(MANIPULATOR_NOMINAL_LENGTHS), 1.0, 0.3, 0.1)
-
-
 def nominal_hopper() -> RobotSpec:
-    lengths = {name: (span.low + span.high) / 2 for name, span in robot_type("hopper").length_ranges.items()}
-    return uniform_robot("hopper", "hopper-nominal", lengths, 0.01, 0.0, 0.1)
+    return uniform_robot("hopper", "hopper-nominal", damping=0.01, friction=0.0, armature=0.1)
 
 
 def env_factory(algorithm_class, task: str, mode: str = "train"):

@@ -36,9 +36,8 @@ from torch import nn
 
 import hcp_bench  # noqa: F401  (registers the env ids)
 from hcp_bench.algorithms import Budget, get_algorithm
-from hcp_bench.robots.ranges import MANIPULATOR_NOMINAL_LENGTHS
+from hcp_bench.robots.sampling import uniform_robot
 from hcp_bench.robots.spec import RobotSpec
-from hcp_bench.robots.types import robot_type
 from hcp_bench.wrappers import HardwareObservation
 
 BATCH = 128
@@ -46,21 +45,9 @@ HIDDEN = (128, 256, 256)
 
 
 def nominal(kind: str) -> RobotSpec:
-    t = robot_type(kind)
-    lengths = (
-        dict(MANIPULATOR_NOMINAL_LENGTHS)
-        if t.family == "manipulator"
-        else {name: (r.low + r.high) / 2 for name, r in t.length_ranges.items()}
-    )
-    return RobotSpec(
-        robot_id=f"benchmark-{kind}",
-        family=t.family,
-        robot_type=kind,
-        link_lengths=lengths,
-        damping=(0.01,) * t.dof,
-        friction=(0.0,) * t.dof,
-        armature=(0.1 if t.family == "hopper" else 0.01,) * t.dof,
-        mass_scale={link: 1.0 for link in t.mass_links},
+    """The benchmark's robot of `kind`: nominal lengths, light damping, no friction."""
+    return uniform_robot(
+        kind, f"benchmark-{kind}", damping=0.01, friction=0.0, armature=0.1 if kind == "hopper" else 0.01
     )
 
 

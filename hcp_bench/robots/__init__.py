@@ -1,7 +1,7 @@
 """Robot specs, types, sampling, URDF rendering and the frozen robot bank (no simulator here)."""
 
 from hcp_bench.robots.ranges import Range
-from hcp_bench.robots.sampling import sample_robots
+from hcp_bench.robots.sampling import sample_robots, uniform_robot
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import MAX_JOINTS, ROBOT_TYPES, RobotType, robot_type
 from hcp_bench.robots.urdf import TOOLS, render_urdf, template_arguments, write_urdf
@@ -17,5 +17,6 @@ __all__ = [
     "robot_type",
     "sample_robots",
     "template_arguments",
+    "uniform_robot",
     "write_urdf",
 ]

@@ -60,6 +60,33 @@ def sample_robots(
     return robots
 
 
+def uniform_robot(
+    robot_type_name: str,
+    robot_id: str,
+    *,
+    damping: float,
+    friction: float,
+    armature: float,
+    lengths: dict[str, float] | None = None,
+) -> RobotSpec:
+    """One robot with the same damping, friction and armature on every joint and mass scale 1:
+    a fixed robot for calibration and benchmarks. `lengths` default to the middle of the
+    type's ranges (for the manipulators, their nominal lengths)."""
+    kind = robot_type(robot_type_name)
+    if lengths is None:
+        lengths = {name: (r.low + r.high) / 2 for name, r in kind.length_ranges.items()}
+    return RobotSpec(
+        robot_id=robot_id,
+        family=kind.family,
+        robot_type=kind.name,
+        link_lengths=lengths,
+        damping=(damping,) * kind.dof,
+        friction=(friction,) * kind.dof,
+        armature=(armature,) * kind.dof,
+        mass_scale={link: 1.0 for link in kind.mass_links},
+    )
+
+
 def _floor(value: float) -> float:
     return math.floor(value / RESOLUTION) * RESOLUTION if value >= 0 else value
 

@@ -86,3 +86,17 @@ def test_ids_and_bad_input():
     assert [r.robot_id for r in robots] == ["A-demo-0000", "A-demo-0001", "A-demo-0002"]
     with pytest.raises(ValueError, match="unknown robot type 'K'"):
         sample_robots("K", 1, seed=0)
+
+
+def test_a_uniform_robot_has_the_same_dynamics_on_every_joint_and_the_ranges_middle_lengths():
+    from hcp_bench.robots import robot_type, uniform_robot
+
+    spec = uniform_robot("E", "E-fixed", damping=1.0, friction=0.3, armature=0.1)
+    kind = robot_type("E")
+    assert (
+        spec.damping == (1.0,) * kind.dof and spec.friction == (0.3,) * kind.dof and spec.armature == (0.1,) * kind.dof
+    )
+    assert dict(spec.link_lengths) == {name: (r.low + r.high) / 2 for name, r in kind.length_ranges.items()}
+    assert set(spec.mass_scale.values()) == {1.0} and set(spec.mass_scale) == set(kind.mass_links)
+    longer = uniform_robot("E", "E-long", damping=1.0, friction=0.3, armature=0.1, lengths={**spec.link_lengths})
+    assert longer.link_lengths == spec.link_lengths and longer.robot_id == "E-long"

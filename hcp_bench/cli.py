@@ -268,6 +268,12 @@ def _plot(args: argparse.Namespace) -> None:
         raise UserError(f"--out {out}: plots are PNG files; name one ending in .png")
     if not out.parent.is_dir():
         raise UserError(f"--out {out}: no directory {out.parent}")
+    if args.kind == "finetune":
+        if args.run_dir is None:
+            raise UserError("plot finetune needs --run DIR (a run directory) and --pool (the pool fine-tuned on)")
+        with reading_user_input():  # not a fine-tuning directory
+            print(plots.finetune_curves(Path(args.run_dir) / "finetune" / args.pool.replace(":", "-"), out))
+        return
     if not Path(args.runs).is_dir():
         raise UserError(f"no runs directory at {args.runs}")
     if args.kind != "damping" and args.split is None:
@@ -557,11 +563,16 @@ def build_parser() -> argparse.ArgumentParser:
     plot = commands.add_parser("plot", help="PNG figures from finished runs")
     plot.add_argument(
         "kind",
-        choices=("curves", "zero-shot", "damping"),
-        help="learning curves, zero-shot success per test pool, or the damping-stress violins",
+        choices=("curves", "zero-shot", "damping", "finetune"),
+        help="learning curves, zero-shot success per test pool, the damping-stress violins, or a fine-tuning run",
     )
+    plot.add_argument("--run", dest="run_dir", help="finetune: the run directory that was fine-tuned")
     plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot)")
-    plot.add_argument("--pool", default="val", help="curves: val, or a test pool the runs scored (run --zero-shot)")
+    plot.add_argument(
+        "--pool",
+        default="val",
+        help="curves: val, or a test pool the runs scored (run --zero-shot); finetune: its pool",
+    )
     plot.add_argument("--runs", default="runs", help="folder of run directories")
     plot.add_argument("--out", required=True, help="the PNG to write")
     plot.set_defaults(run=_plot)

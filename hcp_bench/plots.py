@@ -10,8 +10,12 @@
 - `damping_violins(runs)`: the `damping-stress` split's test pools (SEED C.2, Fig. 11): per
   damping range, a violin of the trial scores and, beside it, the mean episode length.
 
-Each reads the finished run directories under `runs` (`hcp-bench run` writes them) and writes
-a PNG.
+- `finetune_curves(directory)`: a fine-tuning directory of `hcp-bench finetune`
+  (`RUN/finetune/POOL/`): the score of the pretrained arm and of the from-scratch arm against
+  the episodes (or steps) each has trained on the pool.
+
+Each reads the finished run directories under `runs` (`hcp-bench run` writes them), or the
+fine-tuning directory, and writes a PNG.
 """
 
 from __future__ import annotations
@@ -140,6 +144,37 @@ def damping_violins(runs: Path, out: Path) -> Path:
     for axes in (left, right):
         axes.legend()
         axes.grid(alpha=0.3)
+    return _save(figure, out)
+
+
+def finetune_curves(directory: Path, out: Path) -> Path:
+    plan_path = Path(directory) / "finetune.json"
+    if not plan_path.is_file():
+        raise ValueError(f"{directory} is not a fine-tuning directory (it has no finetune.json)")
+    plan = json.loads(plan_path.read_text())
+    unit = plan["schedule"]["unit"]
+    plt = _pyplot()
+    figure, axes = plt.subplots(figsize=(7, 4.5))
+    metric = "success"
+    for arm, label in (
+        ("pretrained", f"{plan['algorithm']} fine-tuned"),
+        ("scratch", f"{plan['algorithm']} from scratch"),
+    ):
+        path = Path(directory) / arm / "progress.csv"
+        if not path.is_file():
+            continue
+        with path.open() as stream:
+            rows = list(csv.DictReader(stream))
+        if rows:
+            metric = rows[0]["metric"]
+            scale, _ = _percent(metric)
+            axes.plot(
+                [int(row[unit]) for row in rows], [scale * float(row["score"]) for row in rows], "o-", label=label
+            )
+    _, ylabel = _percent(metric)
+    axes.set(xlabel=f"{unit} on {plan['pool']}", ylabel=ylabel, title=f"{plan['split']}: fine-tuning on {plan['pool']}")
+    axes.legend()
+    axes.grid(alpha=0.3)
     return _save(figure, out)
 
 

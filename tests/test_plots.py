@@ -72,3 +72,20 @@ def test_plot_reports_bad_input_in_one_line(argv, message, tmp_path, capsys):
     argv = [part.replace("{tmp}", str(tmp_path)) for part in argv] + ["--runs", str(tmp_path)]
     assert main(argv) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):
+    directory = tmp_path / "hcp-e-reacher-E-seed0" / "finetune" / "test-E"
+    for arm, scores in (("pretrained", (0.3, 0.6, 0.8)), ("scratch", (0.0, 0.1, 0.2))):
+        (directory / arm).mkdir(parents=True)
+        rows = [f"{e},{200 * e},{e},{s},success" for e, s in zip((0, 50, 100), scores)]
+        (directory / arm / "progress.csv").write_text(
+            "episodes,steps,wall_seconds,score,metric\n" + "\n".join(rows) + "\n"
+        )
+    plan = {"algorithm": "hcp-e", "split": "reacher-E", "pool": "test:E", "schedule": {"unit": "episodes"}}
+    (directory / "finetune.json").write_text(json.dumps(plan))
+    out = tmp_path / "finetune.png"
+    argv = ["plot", "finetune", "--run", str(tmp_path / "hcp-e-reacher-E-seed0"), "--out", str(out)]
+    assert main([*argv, "--pool", "test:E"]) == 0 and _drawn(out)
+    assert main([*argv, "--pool", "test:A"]) == 2
+    assert "not a fine-tuning directory" in capsys.readouterr().err

@@ -21,6 +21,7 @@ be moved to new robots this way: they fit new robots with `adapt`.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime
 import json
 import sys
@@ -30,7 +31,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hcp_bench.algorithms import Algorithm, get_algorithm
-from hcp_bench.robots.splits import load_split
 from hcp_bench.runner.evaluation import evaluate_pool
 from hcp_bench.runner.train import (
     VALIDATION_HOPPER_STEPS,
@@ -40,6 +40,7 @@ from hcp_bench.runner.train import (
     info_of,
     read_progress,
     resolve_device,
+    test_pools_named,
     train_chunk,
     training_env_factory,
     write_json,
@@ -79,10 +80,8 @@ def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) ->
     info = info_of(Path(request.run))
     if request.unit not in ("episodes", "steps") or request.budget < 1:
         raise ValueError(f"finetune: expected a budget of at least 1 episode or step, got {request.budget}")
-    pools = load_split(info["split"]).pools
-    if not request.pool.startswith("test:") or request.pool not in pools:
-        tests = [pool for pool in pools if pool.startswith("test:")]
-        raise ValueError(f"split {info['split']!r} has no test pool {request.pool!r}; its test pools are {tests}")
+    (pool,) = test_pools_named(info["split"], [request.pool])  # a ValueError for a pool it does not test
+    request = dataclasses.replace(request, pool=pool)  # `held-out` named: the split's held-out pool
     algorithm_class = get_algorithm(info["algorithm"])
     if not algorithm_class.learns:
         raise ValueError(f"{info['algorithm']} does not learn: there is nothing to fine-tune")

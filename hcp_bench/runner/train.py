@@ -81,11 +81,12 @@ HELD_OUT = "held-out"
 `--zero-shot`: one word for every split of a sweep."""
 
 
-def zero_shot_pools(split: str, names: Sequence[str]) -> tuple[str, ...]:
+def test_pools_named(split: str, names: Sequence[str]) -> tuple[str, ...]:
     """`names` with `held-out` replaced by the split's held-out test pool; a ValueError for a
-    name that is not one of the split's test pools."""
-    pools = load_split(split).pools
-    tests = [pool for pool in pools if pool.startswith("test:")]
+    name that is not one of the split's test pools (`--zero-shot`, `finetune --pool`)."""
+    from hcp_bench.runner.evaluation import pools_to_test
+
+    tests = list(pools_to_test(split))
     resolved = tuple(dict.fromkeys(tests[0] if name == HELD_OUT else name for name in names))
     unknown = [pool for pool in resolved if pool not in tests]
     if unknown:
@@ -193,7 +194,7 @@ def plan_run(request: RunRequest) -> RunPlan:
     """Resolves `request`'s algorithm, preset and task; a ValueError names whichever is wrong."""
     algorithm_class = get_algorithm(request.algorithm)
     config = with_overrides(algorithm_class.preset(request.preset), request.overrides)
-    resolved = zero_shot_pools(request.split, request.sizes.zero_shot_pools)
+    resolved = test_pools_named(request.split, request.sizes.zero_shot_pools)
     if resolved != request.sizes.zero_shot_pools:  # `held-out` named
         request = dataclasses.replace(request, protocol=request.sizes.with_changes(zero_shot_pools=resolved))
     return RunPlan(request, algorithm_class, config, split_task(request.split, request.task))
@@ -264,7 +265,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     if bar:
         report = progress_bar.write  # lines above the bar
     recent: list[float] = []
-    last_line = [time.perf_counter()]
+    line_due = _every(PLAIN_PROGRESS_SECONDS)
 
     def on_progress(update: Progress) -> None:
         count = update.steps if by_steps else update.episodes
@@ -274,10 +275,8 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         if score is not None and np.isfinite(score):
             recent[:] = [*recent[-99:], float(score)]
             progress_bar.set_postfix({f"recent {name}": f"{np.mean(recent):.3g}"}, refresh=False)
-        now = time.perf_counter()
-        if not bar and now - last_line[0] >= PLAIN_PROGRESS_SECONDS:  # plain lines between validations
-            last_line[0] = now
-            wall = now - started
+        if not bar and line_due():  # plain lines between validations
+            wall = time.perf_counter() - started
             left = wall / max(count, 1) * (target - count)
             scored = f"  recent {name} {np.mean(recent):.3g}" if recent else ""
             report(f"{unit} {count}/{target}{scored}  {wall / 60:.1f} min, about {left / 60:.1f} min left")
@@ -361,11 +360,10 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
         result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
         report(f"{pool}: reused {store} (the same robots, seeds and code)")
         return result, True
-    last_line = [time.perf_counter()]
+    line_due = _every(PLAIN_PROGRESS_SECONDS)
 
     def progress(done: int, total: int) -> None:  # a 10 x 100 test takes minutes to hours: say where it is
-        if time.perf_counter() - last_line[0] >= PLAIN_PROGRESS_SECONDS:
-            last_line[0] = time.perf_counter()
+        if line_due():
             report(f"testing {pool}: episode {done}/{total}")
 
     result = evaluate_pool(
@@ -399,6 +397,20 @@ def _reuse_key(algorithm: Algorithm, request: RunRequest, task: str, pool: str) 
         "hcp_bench": [hcp_bench.__version__, commit],
     }
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=list).encode()).hexdigest()
+
+
+def _every(seconds: float) -> Callable[[], bool]:
+    """A clock that says True at most once per `seconds`, counted from now."""
+    last = [time.perf_counter()]
+
+    def due() -> bool:
+        now = time.perf_counter()
+        if now - last[0] < seconds:
+            return False
+        last[0] = now
+        return True
+
+    return due
 
 
 def counted(algorithm: Algorithm, unit: str) -> int | None:

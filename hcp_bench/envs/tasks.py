@@ -35,6 +35,11 @@ class Task:
         return gymnasium.make(self.env_id, **{**self.kwargs, **kwargs})
 
 
+UNCHECKED: Mapping[str, Any] = MappingProxyType({"disable_env_checker": True})
+"""`make` keywords for envs that train and test: Gymnasium's passive checker, which looks at
+every step's values, costs about 5 % of a reacher step, and the tests check every env with
+`gymnasium.utils.env_checker.check_env` instead."""
+
 TASKS: Mapping[str, Task] = MappingProxyType(
     {
         task.name: task

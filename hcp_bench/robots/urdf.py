@@ -10,6 +10,7 @@ import tempfile
 from contextlib import redirect_stderr
 from pathlib import Path
 
+from hcp_bench.disk_cache import cached_text
 from hcp_bench.files import atomic_path
 from hcp_bench.robots.spec import RobotSpec
 
@@ -65,6 +66,15 @@ def render_urdf(spec: RobotSpec, tool: str = "gripper", armature: bool = True) -
 
 @functools.lru_cache(maxsize=256)
 def _render(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
+    """The rendered text, from the disk cache when these templates rendered it before.
+
+    xacro takes about 0.15 s a robot, as long as a 200-step reacher episode's physics.
+    """
+    key = repr((templates_version(), template, arguments))
+    return cached_text("urdf", key, lambda: _run_xacro(template, arguments))
+
+
+def _run_xacro(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
     import xacro
 
     path = templates_dir() / template
@@ -72,6 +82,17 @@ def _render(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
     with redirect_stderr(io.StringIO()):
         document = xacro.process_file(str(path), mappings=dict(arguments))
     return document.toprettyxml(indent="  ")
+
+
+@functools.cache
+def templates_version() -> str:
+    """A digest of every template file and of xacro's version: what rendered text depends on."""
+    from importlib.metadata import version
+
+    digest = hashlib.sha256(version("xacro").encode())
+    for path in sorted(templates_dir().glob("*.xacro")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
 
 
 def write_urdf(spec: RobotSpec, tool: str = "gripper", directory: str | os.PathLike | None = None) -> Path:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from hcp_bench.algorithms import Algorithm
-from hcp_bench.envs.tasks import get_task
+from hcp_bench.envs.tasks import UNCHECKED, get_task
 from hcp_bench.robots.splits import load_split
 
 HOPPER_TEST_STEPS = 2048
@@ -100,9 +100,9 @@ def evaluation_env(
     """The task's env on `pool` for testing, with the hardware the algorithm needs."""
     definition = get_task(task)
     if definition.family == "hopper":
-        env = definition.make(split=split, pool=pool, max_episode_steps=hopper_steps)
+        env = definition.make(split=split, pool=pool, max_episode_steps=hopper_steps, **UNCHECKED)
     else:
-        env = definition.make(split=split, pool=pool, mode="eval")
+        env = definition.make(split=split, pool=pool, mode="eval", **UNCHECKED)
     if algorithm_class.hardware is not None:
         from hcp_bench.wrappers import HardwareObservation
 

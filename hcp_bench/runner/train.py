@@ -38,7 +38,7 @@ import numpy as np
 from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
 from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.algorithms.protocol import EnvFactory
-from hcp_bench.envs.tasks import get_task
+from hcp_bench.envs.tasks import UNCHECKED, get_task
 from hcp_bench.files import atomic_path
 from hcp_bench.robots.splits import load_split, split_sha256
 
@@ -159,7 +159,7 @@ def training_env_factory(algorithm: type[Algorithm], split: str, task: str, pool
     """Makes worker `index`'s env: the task on `pool` of `split`, with the hardware the algorithm needs."""
 
     def make(index: int):
-        env = get_task(task).make(split=split, pool=pool)
+        env = get_task(task).make(split=split, pool=pool, **UNCHECKED)
         if algorithm.hardware is not None:
             from hcp_bench.wrappers import HardwareObservation
 

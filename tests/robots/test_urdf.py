@@ -97,3 +97,41 @@ def test_rendering_is_deterministic_and_files_are_named_by_content(tmp_path):
 def test_unknown_tool():
     with pytest.raises(ValueError, match="tool"):
         render_urdf(nominal_spec("I"), "hammer")
+
+
+def test_a_rendered_robot_is_read_back_from_the_disk_cache_without_xacro(tmp_path, monkeypatch):
+    from hcp_bench.robots import urdf
+
+    monkeypatch.setenv("HCP_BENCH_CACHE", str(tmp_path))
+    spec = sample_robots("C", 1, seed=5)[0]
+    urdf._render.cache_clear()
+    text = render_urdf(spec, "peg")
+    urdf._render.cache_clear()  # as a new process would start
+
+    def no_xacro(*args):
+        raise AssertionError("xacro ran for a cached robot")
+
+    monkeypatch.setattr(urdf, "_run_xacro", no_xacro)
+    assert render_urdf(spec, "peg") == text
+    urdf._render.cache_clear()
+    monkeypatch.setattr(urdf, "templates_version", lambda: "edited templates")
+    with pytest.raises(AssertionError, match="xacro ran"):
+        render_urdf(spec, "peg")  # a changed template is a new key: rendered again
+
+
+def test_the_template_version_changes_with_any_template(tmp_path, monkeypatch):
+    import shutil
+
+    from hcp_bench.robots import urdf
+
+    copy = tmp_path / "templates"
+    shutil.copytree(urdf.templates_dir(), copy)
+    monkeypatch.setattr(urdf, "templates_dir", lambda: copy)
+    urdf.templates_version.cache_clear()
+    before = urdf.templates_version()
+    (copy / "parts.xacro").write_text((copy / "parts.xacro").read_text() + "\n<!-- edited -->\n")
+    urdf.templates_version.cache_clear()
+    try:
+        assert urdf.templates_version() != before
+    finally:
+        urdf.templates_version.cache_clear()

@@ -151,7 +151,9 @@ def _run_locally(requests, *, workers, address, retries, report) -> list[dict[st
     from concurrent.futures import ProcessPoolExecutor
 
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with ProcessPoolExecutor(
+        max_workers=workers, mp_context=context, initializer=exit_with_parent, initargs=(os.getpid(),)
+    ) as pool:
         futures = [pool.submit(run_or_resume, request, retries) for request in requests]
         outcomes = []
         for request, future in zip(requests, futures):
@@ -159,6 +161,24 @@ def _run_locally(requests, *, workers, address, retries, report) -> list[dict[st
             report(f"{request.directory}: {outcome['status']}")
             outcomes.append(outcome)
     return outcomes
+
+
+def exit_with_parent(parent: int, period: float = 1.0) -> None:
+    """Ends this worker within `period` seconds of the sweep that started it ending.
+
+    A sweep killed by a signal (not interrupted from the terminal, which reaches the whole
+    process group) leaves its spawned workers running and writing to the run directories;
+    a killed run resumes from its checkpoint instead.
+    """
+    import threading
+    import time
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def _run_on_ray(requests, *, workers, address, retries, report) -> list[dict[str, Any]]:

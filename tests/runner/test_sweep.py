@@ -125,3 +125,40 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     assert [outcome["status"] for outcome in outcomes] == ["finished", "finished"]
     (row,) = _rows(boards / "hopper.csv")
     assert row["algorithm"] == "zero-action" and row["seeds"] == "2"
+
+
+def test_local_workers_end_when_the_sweep_is_killed(tmp_path):
+    """SIGKILL of the sweep process leaves no worker behind (its workers poll their parent)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "sweep_parent.py"
+    script.write_text(
+        "import multiprocessing, os, time\n"
+        "from concurrent.futures import ProcessPoolExecutor\n"
+        "from hcp_bench.runner.sweep import exit_with_parent\n"
+        "if __name__ == '__main__':\n"
+        "    context = multiprocessing.get_context('spawn')\n"
+        "    pool = ProcessPoolExecutor(1, mp_context=context, initializer=exit_with_parent,\n"
+        "                               initargs=(os.getpid(), 0.1))\n"
+        "    print(pool.submit(os.getpid).result(), flush=True)\n"
+        "    pool.submit(time.sleep, 120)\n"
+        "    time.sleep(120)\n"
+    )
+    parent = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    worker = int(parent.stdout.readline())
+    os.kill(parent.pid, signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(worker, signal.SIGKILL)
+        raise AssertionError("the worker outlived its sweep by 10 s")

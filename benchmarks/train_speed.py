@@ -1,6 +1,6 @@
 """Training speed against Stable-Baselines3 and the machine's matrix rate, measured side by side.
 
-    python benchmarks/train_speed.py [--only step,episode,ppo] [--repeats 3]
+    python benchmarks/train_speed.py [--only step,episode,ppo] [--repeats 3] [--overlap-episodes 20]
 
 One torch thread everywhere; each measurement alternates ours and SB3's `--repeats` times and
 keeps each one's best, so both see the same machine load.
@@ -14,7 +14,9 @@ keeps each one's best, so both see the same machine load.
   actor acting plus 100 gradient steps: `hcp-e` against SB3 DDPG with its `HerReplayBuffer`
   (4 goals per transition, `future`), the same networks and batch.
   Then the same with `overlap` (the next episode played in a second process while the
-  learner steps; 6 episodes per call, the first of which cannot overlap).
+  learner steps), timed over `--overlap-episodes` episodes of one `train` call, the first of
+  which cannot overlap and which pays for starting the process. A run's `train` calls are
+  500 episodes long (one per validation), so 20 is closer to a run than the 6 used before.
 - `ppo`: env steps per second while training on the nominal hopper, 8 actors, 256 steps per
   actor and rollout (Table 4 has 2048; shorter keeps the benchmark short, and both sides get
   the same), 5 epochs of minibatches of 512: `ppo` (its actors in 2 worker processes) against
@@ -207,6 +209,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", default="step,episode,ppo")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--overlap-episodes", type=int, default=20)
     args = parser.parse_args()
     torch.set_num_threads(1)
     parts = set(args.only.split(","))
@@ -221,7 +224,7 @@ def main() -> None:
         print(f"  SB3 / ours {sb3 / ours:.2f}; ours / floor {ours / floor:.2f}")
     if "episode" in parts:
         ours = best(ours_episode, args.repeats)
-        overlapped = best(lambda: ours_episode(episodes=6, overlap=True), args.repeats)
+        overlapped = best(lambda: ours_episode(episodes=args.overlap_episodes, overlap=True), args.repeats)
         sb3 = best(sb3_episode, args.repeats)
         print(f"training episode: ours {ours:.2f} s, SB3 DDPG + HER {sb3:.2f} s; SB3 / ours {sb3 / ours:.2f}")
         print(

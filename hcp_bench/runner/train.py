@@ -317,7 +317,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         )
     progress_bar.close()
     algorithm.save(directory / "checkpoint.pt")
-    tests = [tested(algorithm, request, plan.task, pool, report) for pool in pools_to_test(request.split)]
+    tests = [tested(algorithm, request, plan.task, pool, report, directory) for pool in pools_to_test(request.split)]
     results = [result for result, _ in tests]
     training_seconds = float(rows[-1]["wall_seconds"]) if rows else 0.0
     write_json(
@@ -341,9 +341,16 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
 REUSED_RESULTS = ".reused-results"
 """The folder, beside the run directories, of the test results that other splits may reuse."""
 
+TESTED = "tested"
+"""The folder, in a run directory, of its final test's finished pools (kept across a resume)."""
 
-def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, report=print):
+
+def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, report=print, directory=None):
     """The final test of `pool` under the request's protocol, and whether it was reused.
+
+    Each finished pool is kept in `DIR/tested/` with the counts of the policy it tested, so a
+    run killed during its final test (nine pools of a reacher split take hours) resumes with
+    the pools still to test, not all of them.
 
     For a `repeatable` algorithm that learns nothing (oracle, zero-action, random) the result
     depends only on the robots, reset seeds, task and code, not on the split: it is stored in
@@ -354,12 +361,19 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
     from hcp_bench.runner.evaluation import PoolResult, evaluate_pool
 
     sizes = request.sizes
+    own = Path(directory) / TESTED / f"{pool.replace(':', '-')}.json" if directory is not None else None
+    tested_policy = {"counts": _counts(algorithm), "trials": sizes.test_trials, "robots": sizes.test_robots}
+    if own is not None and own.is_file():
+        before = json.loads(own.read_text())
+        if before["policy"] == tested_policy:
+            report(f"{pool}: tested before the interruption ({own})")
+            return PoolResult.from_dict(before["result"]), before["reused"]
     key = _reuse_key(algorithm, request, task, pool)
     store = Path(request.out) / REUSED_RESULTS / f"{key}.json" if key else None
     if store is not None and store.is_file():
         result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
         report(f"{pool}: reused {store} (the same robots, seeds and code)")
-        return result, True
+        return _kept(own, result, tested_policy, reused=True), True
     line_due = _every(PLAIN_PROGRESS_SECONDS)
 
     def progress(done: int, total: int) -> None:  # a 10 x 100 test takes minutes to hours: say where it is
@@ -371,7 +385,19 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
     )
     if store is not None:
         write_json(store, result.to_dict())
-    return result, False
+    return _kept(own, result, tested_policy, reused=False), False
+
+
+def _kept(path: Path | None, result, policy: dict[str, Any], reused: bool):
+    """`result`, written to the run's `tested/` folder first (when it has one)."""
+    if path is not None:
+        write_json(path, {"policy": policy, "reused": reused, "result": result.to_dict()})
+    return result
+
+
+def _counts(algorithm: Algorithm) -> dict[str, int]:
+    """The algorithm's episodes and steps, as far as it counts them: which policy was tested."""
+    return {unit: value for unit in ("episodes", "steps") if (value := counted(algorithm, unit)) is not None}
 
 
 def _reuse_key(algorithm: Algorithm, request: RunRequest, task: str, pool: str) -> str | None:

@@ -121,6 +121,43 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     assert main(["run", "--resume", str(directory)]) == 2  # finished: nothing to resume
 
 
+def test_a_run_stopped_in_its_final_test_resumes_with_the_pools_left(tmp_path, monkeypatch, capsys):
+    """Pools tested before the stop are kept in DIR/tested/ and not tested again, unless they
+    tested another policy."""
+    from hcp_bench.runner import evaluation
+
+    real, tested_pools = evaluation.evaluate_pool, []
+
+    def stopping_at_the_third_test_pool(algorithm, split, pool, *args, **kwargs):
+        if pool.startswith("test:"):
+            tested_pools.append(pool)
+            if len(tested_pools) == 3 and stop:
+                raise RuntimeError("stopped")
+        return real(algorithm, split, pool, *args, **kwargs)
+
+    monkeypatch.setattr(evaluation, "evaluate_pool", stopping_at_the_third_test_pool)
+    stop = True
+    with pytest.raises(RuntimeError, match="stopped"):
+        main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)])
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    pools = list(evaluation.pools_to_test("reacher-E"))
+    assert tested_pools == pools[:3] and not (directory / "evaluation.json").exists()
+    kept = {path.name for path in (directory / "tested").iterdir()}
+    assert kept == {"test-E.json", "test-A.json"}
+    other_policy = json.loads((directory / "tested" / "test-A.json").read_text())
+    other_policy["policy"]["counts"]["episodes"] = 4
+    (directory / "tested" / "test-A.json").write_text(json.dumps(other_policy))
+    first = json.loads((directory / "tested" / "test-E.json").read_text())["result"]
+
+    stop, tested_pools[:] = False, []
+    assert main(["run", "--resume", str(directory)]) == 0
+    assert tested_pools == pools[1:]  # test:E kept; test:A tested another policy: again
+    evaluation_json = json.loads((directory / "evaluation.json").read_text())
+    assert [result["pool"] for result in evaluation_json["results"]] == pools
+    assert evaluation_json["results"][0] == first
+    assert "test:E: tested before the interruption" in capsys.readouterr().out
+
+
 def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, capsys):
     from hcp_bench.runner.train import PROTOCOLS, read_progress, write_progress
 

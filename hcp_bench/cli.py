@@ -269,10 +269,12 @@ def _plot(args: argparse.Namespace) -> None:
     if not out.parent.is_dir():
         raise UserError(f"--out {out}: no directory {out.parent}")
     if args.kind == "finetune":
+        from hcp_bench.runner.finetune import finetune_directory
+
         if args.run_dir is None:
             raise UserError("plot finetune needs --run DIR (a run directory) and --pool (the pool fine-tuned on)")
         with reading_user_input():  # not a fine-tuning directory
-            print(plots.finetune_curves(Path(args.run_dir) / "finetune" / args.pool.replace(":", "-"), out))
+            print(plots.finetune_curves(finetune_directory(args.run_dir, args.pool), out))
         return
     if not Path(args.runs).is_dir():
         raise UserError(f"no runs directory at {args.runs}")

@@ -38,6 +38,7 @@ from hcp_bench.runner.train import (
     counted,
     git_commit,
     info_of,
+    pool_file_name,
     read_progress,
     resolve_device,
     test_pools_named,
@@ -72,7 +73,12 @@ class FinetuneRequest:
 
     @property
     def directory(self) -> Path:
-        return Path(self.run) / "finetune" / self.pool.replace(":", "-")
+        return finetune_directory(self.run, self.pool)
+
+
+def finetune_directory(run: str | Path, pool: str) -> Path:
+    """Where the fine-tuning of `run` on `pool` lives: `RUN/finetune/POOL/`."""
+    return Path(run) / "finetune" / pool_file_name(pool)
 
 
 def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) -> Path:

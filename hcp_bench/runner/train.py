@@ -237,7 +237,7 @@ def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bo
         algorithm = plan.algorithm_class(
             plan.config, factory, seed=plan.request.seed, device=resolve_device(plan.request.device)
         )
-    counts = {name: getattr(algorithm, name) for name in ("episodes", "steps") if hasattr(algorithm, name)}
+    counts = _counts(algorithm)
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
     episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
     # the curve agrees with the checkpoint from here on
@@ -361,7 +361,7 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
     from hcp_bench.runner.evaluation import PoolResult, evaluate_pool
 
     sizes = request.sizes
-    own = Path(directory) / TESTED / f"{pool.replace(':', '-')}.json" if directory is not None else None
+    own = Path(directory) / TESTED / f"{pool_file_name(pool)}.json" if directory is not None else None
     tested_policy = {"counts": _counts(algorithm), "trials": sizes.test_trials, "robots": sizes.test_robots}
     if own is not None and own.is_file():
         before = json.loads(own.read_text())
@@ -386,6 +386,11 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
     if store is not None:
         write_json(store, result.to_dict())
     return _kept(own, result, tested_policy, reused=False), False
+
+
+def pool_file_name(pool: str) -> str:
+    """`pool` as a file or folder name (`test:E` -> `test-E`)."""
+    return pool.replace(":", "-")
 
 
 def _kept(path: Path | None, result, policy: dict[str, Any], reused: bool):

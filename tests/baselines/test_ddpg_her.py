@@ -6,6 +6,7 @@ import pytest
 import torch
 from hcp_baselines.common.her import LATER_GOALS, Episode, her_transitions
 from hcp_baselines.common.networks import Actor, Critic
+from hcp_baselines.ddpg_her import update
 
 import hcp_bench  # noqa: F401  (registers the env ids)
 from hcp_bench.algorithms import Budget, get_algorithm
@@ -88,31 +89,42 @@ def test_the_variants_are_one_implementation_configured():
     assert classes["hcp-e"].preset("paper") == classes["ddpg-her"].preset("paper")
 
 
-def test_the_optimised_gradient_step_computes_the_textbook_ddpg_update():
-    """Fused Adam, one foreach target update and a critic without weight gradients in the
-    actor's step change the speed, not the update: replayed step by step in plain PyTorch
-    with the textbook (for-loop) Adam."""
+@pytest.mark.parametrize(
+    "name, changes",
+    [("hcp-e", {}), ("hcp-e", {"action_l2": 0.5}), ("hcp-i", {})],
+    ids=["hcp-e", "action-penalty", "hcp-i-vectors"],
+)
+def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, changes):
+    """Passes written out without autograd, Adam's fused kernel called directly and one
+    foreach target update change the speed, not the update: replayed step by step with
+    autograd and the textbook (for-loop) Adam, HCP-I's vectors included."""
     import copy
+    import dataclasses
 
-    hcp_e = get_algorithm("hcp-e")
-    algorithm = hcp_e(hcp_e.preset("smoke"), _factory, seed=2)
+    cls = get_algorithm(name)
+    algorithm = cls(dataclasses.replace(cls.preset("smoke"), **changes), _factory, seed=2)
     algorithm.train(Budget(episodes=1))
     config = algorithm.config
     actor, critic = copy.deepcopy(algorithm.actor), copy.deepcopy(algorithm.critic)
     actor_target, critic_target = copy.deepcopy(algorithm.actor_target), copy.deepcopy(algorithm.critic_target)
+    vectors = copy.deepcopy(getattr(algorithm, "embedding", None))
     actor_adam = torch.optim.Adam(actor.parameters(), lr=config.actor_lr, foreach=False)
     critic_adam = torch.optim.Adam(
         critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay, foreach=False
     )
     actor_adam.load_state_dict(copy.deepcopy(algorithm.actor_optimiser.state_dict()))
     critic_adam.load_state_dict(copy.deepcopy(algorithm.critic_optimiser.state_dict()))
+    if vectors is not None:
+        vectors_adam = torch.optim.Adam(vectors.parameters(), lr=config.embedding_lr, foreach=False)
+        vectors_adam.load_state_dict(copy.deepcopy(algorithm.embedding_optimiser.state_dict()))
     for _ in range(3):
         state = algorithm.rng.bit_generator.state
         batch = algorithm._batch()
         algorithm.rng.bit_generator.state = state  # the step under test draws the same batch
         algorithm._gradient_step()
-        inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], batch["hardware"]], dim=-1)
-        next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], batch["hardware"]], dim=-1)
+        hardware = batch["hardware"] if vectors is None else vectors(batch["hardware"].squeeze(-1))
+        inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], hardware], dim=-1)
+        next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], hardware.detach()], dim=-1)
         with torch.no_grad():
             target = batch["reward"] + config.gamma * (1 - batch["done"]) * critic_target(
                 next_inputs, actor_target(next_inputs)
@@ -120,20 +132,41 @@ def test_the_optimised_gradient_step_computes_the_textbook_ddpg_update():
         critic_adam.zero_grad()
         torch.nn.functional.mse_loss(critic(inputs, batch["action"]), target).backward()
         critic_adam.step()
+        if vectors is not None:
+            vectors_adam.step()
+            vectors_adam.zero_grad()
         actor_adam.zero_grad()
-        (-critic(inputs, actor(inputs)).mean()).backward()
+        action = actor(inputs.detach())
+        (-critic(inputs.detach(), action).mean() + config.action_l2 * (action**2).mean()).backward()
         actor_adam.step()
         with torch.no_grad():
             for net, tgt in ((actor, actor_target), (critic, critic_target)):
                 for p, q in zip(net.parameters(), tgt.parameters()):
                     q.mul_(1 - config.tau).add_(config.tau * p)
-    for mine, theirs in (
-        (algorithm.actor, actor),
-        (algorithm.critic, critic),
-        (algorithm.critic_target, critic_target),
-    ):
+    pairs = [(algorithm.actor, actor), (algorithm.critic, critic), (algorithm.critic_target, critic_target)]
+    if vectors is not None:
+        pairs.append((algorithm.embedding, vectors))
+    for mine, theirs in pairs:
         for a, b in zip(mine.parameters(), theirs.parameters()):
             torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
+
+
+def test_adam_called_directly_is_the_optimisers_own_step_from_its_first_one():
+    first, second = (torch.nn.Linear(5, 3) for _ in range(2))
+    second.load_state_dict(first.state_dict())
+    own, direct = (torch.optim.Adam(net.parameters(), lr=0.1, weight_decay=0.01, fused=True) for net in (first, second))
+    for step in range(3):
+        x = torch.randn(4, 5, generator=torch.Generator().manual_seed(step))
+        for net in (first, second):
+            net.zero_grad()
+            net(x).square().sum().backward()
+        own.step()
+        update.adam_step(direct)
+    for a, b in zip(first.parameters(), second.parameters()):
+        assert torch.equal(a, b)
+    assert torch.equal(own.state[first.weight]["step"], direct.state[second.weight]["step"])
+    with pytest.raises(ValueError, match="fused=True"):
+        update.check_fused_adam(torch.optim.Adam(first.parameters()))
 
 
 def test_overlapped_episodes_are_played_with_the_weights_from_one_episode_back(monkeypatch):

@@ -22,11 +22,11 @@ from typing import Any
 import gymnasium
 import numpy as np
 import torch
-from torch import nn
 
 from hcp_baselines.common.embedding import LearnedVectors, RobotEmbedding, pool_robot_ids
 from hcp_baselines.common.her import Episode, ReplayBuffer, her_transitions
 from hcp_baselines.common.networks import Actor, Critic
+from hcp_baselines.ddpg_her import update
 from hcp_bench.algorithms import Algorithm, Budget, Progress
 
 
@@ -112,6 +112,9 @@ class DdpgHer(Algorithm):
         self.critic_optimiser = adam(
             self.critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay
         )
+        update.check_fused_adam(self.actor_optimiser)
+        update.check_fused_adam(self.critic_optimiser)
+        self._layers = update.NetworkLayers.of(self.actor, self.critic, self.actor_target, self.critic_target)
         self._online = [*self.actor.parameters(), *self.critic.parameters()]
         self._targets = [*self.actor_target.parameters(), *self.critic_target.parameters()]
         self.buffer = ReplayBuffer(config.buffer_size, self.state_dim, stored_dim, self.action_dim)
@@ -246,34 +249,45 @@ class DdpgHer(Algorithm):
 
     def _gradient_step(self, train_networks: bool = True) -> tuple[float, float]:
         """One critic and one actor step on a replay batch; with `train_networks` False only
-        learned hardware vectors move (HCP-I's adaptation with the networks frozen)."""
+        learned hardware vectors move (HCP-I's adaptation with the networks frozen). The passes
+        are written out (`hcp_baselines.ddpg_her.update`); the update is autograd's."""
         if self.buffer.size == 0:
             return (np.nan, np.nan)
         batch = self._batch()
         hardware = self._hardware_input(batch["hardware"])
-        inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], hardware], dim=-1)
-        frozen = inputs.detach()
-        next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], hardware.detach()], dim=-1)
+        layers, gamma = self._layers, self.config.gamma
         with torch.no_grad():
-            target = batch["reward"] + self.config.gamma * (1.0 - batch["done"]) * self.critic_target(
-                next_inputs, self.actor_target(next_inputs)
+            inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], hardware], dim=-1)
+            next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], hardware], dim=-1)
+            next_action = update.actor_forward(layers.actor_target, next_inputs).output
+            next_q = update.critic_forward(layers.critic_target, next_inputs, next_action).output
+            target = torch.addcmul(batch["reward"], 1.0 - batch["done"], next_q, value=gamma)
+            critic_pass = update.critic_forward(layers.critic, inputs, batch["action"])
+            error = critic_pass.output - target
+            critic_loss = error.dot(error) / len(error)  # mean squared error
+            _, grad_inputs = update.critic_backward(
+                layers.critic, critic_pass, error * (2.0 / len(error)), input_grad=hardware.requires_grad
             )
-        critic_loss = nn.functional.mse_loss(self.critic(inputs, batch["action"]), target)
-        self.critic_optimiser.zero_grad()
-        critic_loss.backward()
+        if hardware.requires_grad:  # learned vectors: the critic's loss reaches them through autograd
+            hardware.backward(grad_inputs[:, -hardware.shape[1] :])
         self._step_embedding()
-        if train_networks:
-            self.critic_optimiser.step()
         if not train_networks:
             return critic_loss.item(), np.nan
-        self.critic.requires_grad_(False)  # the actor's loss needs no gradient for the critic's weights
-        action = self.actor(frozen)
-        actor_loss = -self.critic(frozen, action).mean() + self.config.action_l2 * (action**2).mean()
-        self.actor_optimiser.zero_grad()
-        actor_loss.backward()
-        self.critic.requires_grad_(True)
-        self.actor_optimiser.step()
         with torch.no_grad():
+            update.adam_step(self.critic_optimiser)
+            actor_pass = update.actor_forward(layers.actor, inputs)
+            action = actor_pass.output
+            q_pass = update.critic_forward(layers.critic, inputs, action)  # no weight gradients needed
+            batch_size = len(action)
+            grad_action, _ = update.critic_backward(
+                layers.critic, q_pass, torch.full((batch_size,), -1.0 / batch_size), weights=False
+            )
+            actor_loss = -q_pass.output.mean()
+            if self.config.action_l2:
+                actor_loss += self.config.action_l2 * action.pow(2).mean()
+                grad_action = grad_action + action * (2.0 * self.config.action_l2 / action.numel())
+            update.actor_backward(layers.actor, actor_pass, grad_action)
+            update.adam_step(self.actor_optimiser)
             torch._foreach_lerp_(self._targets, self._online, self.config.tau)  # target += tau (online - target)
         return critic_loss.item(), actor_loss.item()
 

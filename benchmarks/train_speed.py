@@ -2,8 +2,9 @@
 
     python benchmarks/train_speed.py [--only step,episode,ppo] [--repeats 3] [--overlap-episodes 20]
 
-One torch thread everywhere; each measurement alternates ours and SB3's `--repeats` times and
-keeps each one's best, so both see the same machine load.
+One torch thread everywhere; ours and SB3's take turns `--repeats` times and each keeps its
+best, so both see the same machine load (this machine's speed changes by a third from one
+minute to the next).
 
 - `step`: one DDPG+HER gradient step at the paper's sizes (batch 128, 128-256-256 SELU, the
   HCP-E input of 68 numbers): `hcp-e` against SB3's DDPG with the same layer sizes,
@@ -61,8 +62,11 @@ def hopper(index: int = 0):
     return gymnasium.make("hcp_bench/Hopper-v0", robot=nominal("hopper"))
 
 
-def best(function, repeats: int) -> float:
-    return min(function() for _ in range(repeats))
+def alternated(functions, repeats: int, keep=min) -> list[float]:
+    """Each function's best result (`keep`) over `repeats` rounds, the functions taking turns
+    within each round, so that a change in the machine's speed reaches all of them."""
+    rounds = [[function() for function in functions] for _ in range(repeats)]
+    return [keep(results) for results in zip(*rounds)]
 
 
 # -- the floor ------------------------------------------------------------------------------
@@ -217,23 +221,20 @@ def main() -> None:
     if "step" in parts:
         rate = matrix_rate()
         floor = 2 * step_multiply_adds() / rate
-        ours = best(ours_gradient_step, args.repeats)
-        sb3 = best(sb3_gradient_step, args.repeats)
+        ours, sb3 = alternated([ours_gradient_step, sb3_gradient_step], args.repeats)
         print(f"matrix rate {rate / 1e9:.1f} GFLOP/s; a step is {2 * step_multiply_adds() / 1e6:.0f} MFLOP")
         print(f"gradient step: floor {floor * 1e3:.2f} ms, ours {ours * 1e3:.2f} ms, SB3 DDPG {sb3 * 1e3:.2f} ms")
         print(f"  SB3 / ours {sb3 / ours:.2f}; ours / floor {ours / floor:.2f}")
     if "episode" in parts:
-        ours = best(ours_episode, args.repeats)
-        overlapped = best(lambda: ours_episode(episodes=args.overlap_episodes, overlap=True), args.repeats)
-        sb3 = best(sb3_episode, args.repeats)
+        overlap = lambda: ours_episode(episodes=args.overlap_episodes, overlap=True)  # noqa: E731
+        ours, overlapped, sb3 = alternated([ours_episode, overlap, sb3_episode], args.repeats)
         print(f"training episode: ours {ours:.2f} s, SB3 DDPG + HER {sb3:.2f} s; SB3 / ours {sb3 / ours:.2f}")
         print(
             f"  with overlap: {overlapped:.2f} s ({overlapped / ours:.2f} of the sequential episode); "
             f"SB3 / ours {sb3 / overlapped:.2f}"
         )
     if "ppo" in parts:
-        ours = max(ours_ppo() for _ in range(args.repeats))
-        sb3 = max(sb3_ppo() for _ in range(args.repeats))
+        ours, sb3 = alternated([ours_ppo, sb3_ppo], args.repeats, keep=max)
         print(f"PPO env steps/s while training: ours {ours:.0f}, SB3 {sb3:.0f}; ours / SB3 {ours / sb3:.2f}")
 
 

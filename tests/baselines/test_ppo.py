@@ -28,6 +28,23 @@ def _smoke(**changes):
     return dataclasses.replace(PPO.preset("smoke"), **changes)
 
 
+def test_acting_samples_what_the_policys_distribution_would_from_the_same_random_state():
+    from hcp_baselines.ppo.policy import ActorCritic
+
+    model = ActorCritic(11, 3)
+    with torch.no_grad():
+        model.log_std.copy_(torch.tensor([-0.7, 0.1, 0.3]))
+    inputs = torch.randn(4, 11)
+    torch.manual_seed(3)
+    action, log_prob, value = model.act(inputs)
+    torch.manual_seed(3)
+    with torch.no_grad():
+        distribution, expected_value = model(inputs)
+        expected_action = distribution.sample()
+    assert torch.equal(action, expected_action) and torch.equal(value, expected_value)
+    assert torch.equal(log_prob, distribution.log_prob(expected_action).sum(-1))
+
+
 def test_advantages_are_gae_with_episode_ends_cutting_the_sums():
     algorithm = PPO(_smoke(gamma=0.9, gae_lambda=0.8), _hopper, seed=0)
     rewards = np.array([[1.0], [2.0], [3.0]], dtype=np.float32)

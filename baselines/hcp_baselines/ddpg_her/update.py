@@ -31,19 +31,33 @@ def selu_backward(grad: torch.Tensor, output: torch.Tensor) -> torch.Tensor:
     return torch.ops.aten.elu_backward(grad, SELU_ALPHA, SELU_SCALE, 1.0, True, output)
 
 
-def linear_layers(network: Actor | Critic) -> list[nn.Linear]:
+class Linear(NamedTuple):
+    """A linear layer's parameters, and the transposed view of its weight that the forward
+    product reads (made once: the parameters are updated in place, so the view follows)."""
+
+    weight: nn.Parameter
+    bias: nn.Parameter
+    weight_t: torch.Tensor
+
+
+def linear_layers(network: Actor | Critic) -> list[Linear]:
     """The network's linear layers, input first (the critic's first one sees the observation
     alone; the action joins its output)."""
-    return [module for module in network.modules() if isinstance(module, nn.Linear)]
+    with torch.no_grad():
+        return [
+            Linear(module.weight, module.bias, module.weight.t())
+            for module in network.modules()
+            if isinstance(module, nn.Linear)
+        ]
 
 
 class NetworkLayers(NamedTuple):
     """The linear layers of DDPG's four networks (the modules' own: an update moves them)."""
 
-    actor: list[nn.Linear]
-    critic: list[nn.Linear]
-    actor_target: list[nn.Linear]
-    critic_target: list[nn.Linear]
+    actor: list[Linear]
+    critic: list[Linear]
+    actor_target: list[Linear]
+    critic_target: list[Linear]
 
     @classmethod
     def of(cls, actor: Actor, critic: Critic, actor_target: Actor, critic_target: Critic) -> NetworkLayers:
@@ -58,11 +72,11 @@ class Pass:
     output: torch.Tensor | None = None
 
 
-def _linear(layer: nn.Linear, x: torch.Tensor) -> torch.Tensor:
-    return torch.addmm(layer.bias, x, layer.weight.t())
+def _linear(layer: Linear, x: torch.Tensor) -> torch.Tensor:
+    return torch.addmm(layer.bias, x, layer.weight_t)
 
 
-def actor_forward(layers: list[nn.Linear], x: torch.Tensor) -> Pass:
+def actor_forward(layers: list[Linear], x: torch.Tensor) -> Pass:
     """SELU hidden layers, tanh output."""
     kept = Pass()
     for layer in layers[:-1]:
@@ -73,7 +87,7 @@ def actor_forward(layers: list[nn.Linear], x: torch.Tensor) -> Pass:
     return kept
 
 
-def critic_forward(layers: list[nn.Linear], x: torch.Tensor, action: torch.Tensor) -> Pass:
+def critic_forward(layers: list[Linear], x: torch.Tensor, action: torch.Tensor) -> Pass:
     """Q(x, action) of shape (B,), the action joining the first hidden layer's output."""
     first, *rest = layers
     kept = Pass(inputs=[x])
@@ -86,17 +100,17 @@ def critic_forward(layers: list[nn.Linear], x: torch.Tensor, action: torch.Tenso
     return kept
 
 
-def _weight_gradients(layer: nn.Linear, grad: torch.Tensor, x: torch.Tensor) -> None:
+def _weight_gradients(layer: Linear, grad: torch.Tensor, x: torch.Tensor) -> None:
     layer.weight.grad = torch.mm(grad.t(), x)
     layer.bias.grad = grad.sum(0)
 
 
 def critic_backward(
-    layers: list[nn.Linear], kept: Pass, grad_q: torch.Tensor, *, weights: bool = True, input_grad: bool = False
+    layers: list[Linear], kept: Pass, grad_q: torch.Tensor, *, weights: bool = True, input_grad: bool = False
 ) -> tuple[torch.Tensor, torch.Tensor | None]:
     """Back from dL/dQ (B,): sets each layer's `.grad` when `weights`, and returns dL/d(action)
     and, with `input_grad`, dL/dx (else None)."""
-    actions = kept.inputs[1].shape[1] - layers[0].out_features
+    actions = kept.inputs[1].shape[1] - layers[0].weight.shape[0]
     grad = grad_q.unsqueeze(1)
     for index in range(len(layers) - 1, 0, -1):
         layer, x = layers[index], kept.inputs[index]
@@ -117,7 +131,7 @@ def critic_backward(
     return grad_action, grad_x
 
 
-def actor_backward(layers: list[nn.Linear], kept: Pass, grad_action: torch.Tensor) -> None:
+def actor_backward(layers: list[Linear], kept: Pass, grad_action: torch.Tensor) -> None:
     """Back from dL/d(action): sets each layer's `.grad`."""
     grad = grad_action * (1 - kept.output * kept.output)  # through tanh
     for index in range(len(layers) - 1, -1, -1):

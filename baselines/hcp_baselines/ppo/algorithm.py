@@ -91,7 +91,7 @@ class Ppo(Algorithm):
         self.model = ActorCritic(*self.model_args).to(device)
         self.trained_parameters = self._trained_parameters()
         """What the optimiser moves (adaptation may narrow it to the new vectors)."""
-        self.optimiser = torch.optim.Adam(self.trained_parameters, lr=config.lr)
+        self.optimiser = torch.optim.Adam(self.trained_parameters, lr=config.lr, fused=True)
         self.episodes = 0
         self.steps = 0
         self.updates = 0
@@ -306,7 +306,7 @@ class HcpIPpo(LearnedVectors, Ppo):
         saved = (self.table, self.optimiser, self.trained_parameters)
         counters = (self.episodes, self.steps, self.updates)
         self.table, self.trained_parameters = self.adapted, parameters
-        self.optimiser = torch.optim.Adam(parameters, lr=self.config.lr)
+        self.optimiser = torch.optim.Adam(parameters, lr=self.config.lr, fused=True)
         try:
             self.train(Budget(episodes=episodes * len(ids)), robots=list(robots))
         finally:

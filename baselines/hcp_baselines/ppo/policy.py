@@ -7,6 +7,7 @@ with gain sqrt(2) in the hidden layers, 0.01 for the policy's mean and 1 for the
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -42,3 +43,30 @@ class ActorCritic(nn.Module):
 
     def forward(self, inputs: torch.Tensor) -> tuple[torch.distributions.Normal, torch.Tensor]:
         return self.distribution(inputs), self.value(inputs).squeeze(-1)
+
+    def act(self, inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Sampled actions, their log-probabilities and the values for a batch of inputs:
+        what `forward`'s distribution gives from the same random state, computed by the same
+        operations without the modules' and the distribution's per-call overhead (which cost
+        two thirds of the policy's time in a rollout step of 4 actors)."""
+        with torch.no_grad():
+            mean, value = _run(self.policy, inputs), _run(self.value, inputs).squeeze(-1)
+            std = self.log_std.exp().expand_as(mean)
+            action = torch.normal(mean, std)
+            log_prob = -((action - mean) ** 2) / (2 * std**2) - std.log() - _LOG_SQRT_2PI  # Normal.log_prob
+        return action, log_prob.sum(-1), value
+
+
+_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))
+
+
+def _run(layers: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """`layers(x)` for this module's MLPs (linear layers and SELU), one function call per layer."""
+    for layer in layers:
+        if isinstance(layer, nn.Linear):
+            x = nn.functional.linear(x, layer.weight, layer.bias)
+        elif isinstance(layer, nn.SELU):
+            x = torch.selu(x)
+        else:
+            x = layer(x)
+    return x

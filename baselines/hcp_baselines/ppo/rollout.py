@@ -78,10 +78,7 @@ class Collector:
         for _ in range(steps):
             step_rows = np.array([rows.get(robot_id, -1) for robot_id in self.robot_ids])
             inputs = np.stack(self.observations)
-            with torch.no_grad():
-                distribution, value = model(_with_vectors(inputs, table, step_rows))
-                action = distribution.sample()
-                log_prob = distribution.log_prob(action).sum(-1)
+            action, log_prob, value = model.act(_with_vectors(inputs, table, step_rows))
             action, value = action.numpy(), value.numpy()
             rewards, dones = np.zeros(n), np.zeros(n)
             for index, env in enumerate(self.envs):

@@ -146,8 +146,11 @@ class DdpgHer(Algorithm):
         return np.concatenate([np.asarray(part, dtype=np.float32).reshape(-1) for part in parts])
 
     def _policy(self, inputs: np.ndarray) -> np.ndarray:
+        """The actor's action for one input (its layers called directly: a module call per
+        layer cost as much as the products at one row)."""
         with torch.no_grad():
-            return self.actor(torch.as_tensor(inputs, device=self.device)[None]).cpu().numpy()[0]
+            observation = torch.as_tensor(inputs, device=self.device)[None]
+            return update.actor_forward(self._layers.actor, observation).output.cpu().numpy()[0]
 
     def act(self, observation: dict[str, Any]) -> np.ndarray:
         hardware = observation.get("hardware", ()) if self.hardware_dim else ()

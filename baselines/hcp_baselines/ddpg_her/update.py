@@ -81,7 +81,7 @@ def actor_forward(layers: list[Linear], x: torch.Tensor) -> Pass:
     kept = Pass()
     for layer in layers[:-1]:
         kept.inputs.append(x)
-        x = torch.selu(_linear(layer, x))
+        x = torch.selu_(_linear(layer, x))
     kept.inputs.append(x)
     kept.output = torch.tanh(_linear(layers[-1], x))
     return kept
@@ -91,10 +91,10 @@ def critic_forward(layers: list[Linear], x: torch.Tensor, action: torch.Tensor) 
     """Q(x, action) of shape (B,), the action joining the first hidden layer's output."""
     first, *rest = layers
     kept = Pass(inputs=[x])
-    x = torch.cat([torch.selu(_linear(first, x)), action], dim=1)
+    x = torch.cat([torch.selu_(_linear(first, x)), action], dim=1)
     for layer in rest[:-1]:
         kept.inputs.append(x)
-        x = torch.selu(_linear(layer, x))
+        x = torch.selu_(_linear(layer, x))
     kept.inputs.append(x)
     kept.output = _linear(rest[-1], x).squeeze(1)
     return kept

@@ -283,7 +283,7 @@ class DdpgHer(Algorithm):
             q_pass = update.critic_forward(layers.critic, inputs, action)  # no weight gradients needed
             batch_size = len(action)
             grad_action, _ = update.critic_backward(
-                layers.critic, q_pass, torch.full((batch_size,), -1.0 / batch_size), weights=False
+                layers.critic, q_pass, torch.full_like(q_pass.output, -1.0 / batch_size), weights=False
             )
             actor_loss = -q_pass.output.mean()
             if self.config.action_l2:

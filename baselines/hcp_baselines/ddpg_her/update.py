@@ -32,23 +32,16 @@ def selu_backward(grad: torch.Tensor, output: torch.Tensor) -> torch.Tensor:
 
 
 class Linear(NamedTuple):
-    """A linear layer's parameters, and the transposed view of its weight that the forward
-    product reads (made once: the parameters are updated in place, so the view follows)."""
+    """A linear layer's parameters (the module's own, read without `Module.__getattr__`)."""
 
     weight: nn.Parameter
     bias: nn.Parameter
-    weight_t: torch.Tensor
 
 
 def linear_layers(network: Actor | Critic) -> list[Linear]:
     """The network's linear layers, input first (the critic's first one sees the observation
     alone; the action joins its output)."""
-    with torch.no_grad():
-        return [
-            Linear(module.weight, module.bias, module.weight.t())
-            for module in network.modules()
-            if isinstance(module, nn.Linear)
-        ]
+    return [Linear(module.weight, module.bias) for module in network.modules() if isinstance(module, nn.Linear)]
 
 
 class NetworkLayers(NamedTuple):
@@ -73,7 +66,7 @@ class Pass:
 
 
 def _linear(layer: Linear, x: torch.Tensor) -> torch.Tensor:
-    return torch.addmm(layer.bias, x, layer.weight_t)
+    return torch.addmm(layer.bias, x, layer.weight.t())
 
 
 def actor_forward(layers: list[Linear], x: torch.Tensor) -> Pass:

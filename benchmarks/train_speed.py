@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import time
 
 import gymnasium
@@ -226,7 +227,7 @@ def main() -> None:
         print(f"gradient step: floor {floor * 1e3:.2f} ms, ours {ours * 1e3:.2f} ms, SB3 DDPG {sb3 * 1e3:.2f} ms")
         print(f"  SB3 / ours {sb3 / ours:.2f}; ours / floor {ours / floor:.2f}")
     if "episode" in parts:
-        overlap = lambda: ours_episode(episodes=args.overlap_episodes, overlap=True)  # noqa: E731
+        overlap = functools.partial(ours_episode, episodes=args.overlap_episodes, overlap=True)
         ours, overlapped, sb3 = alternated([ours_episode, overlap, sb3_episode], args.repeats)
         print(f"training episode: ours {ours:.2f} s, SB3 DDPG + HER {sb3:.2f} s; SB3 / ours {sb3 / ours:.2f}")
         print(

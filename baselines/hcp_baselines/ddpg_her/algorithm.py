@@ -267,9 +267,10 @@ class DdpgHer(Algorithm):
             target = torch.addcmul(batch["reward"], 1.0 - batch["done"], next_q, value=gamma)
             critic_pass = update.critic_forward(layers.critic, inputs, batch["action"])
             error = critic_pass.output - target
-            critic_loss = error.dot(error) / len(error)  # mean squared error
+            batch_size = len(error)
+            critic_loss = error.dot(error) / batch_size  # mean squared error
             _, grad_inputs = update.critic_backward(
-                layers.critic, critic_pass, error * (2.0 / len(error)), input_grad=hardware.requires_grad
+                layers.critic, critic_pass, error * (2.0 / batch_size), input_grad=hardware.requires_grad
             )
         if hardware.requires_grad:  # learned vectors: the critic's loss reaches them through autograd
             hardware.backward(grad_inputs[:, -hardware.shape[1] :])
@@ -281,7 +282,6 @@ class DdpgHer(Algorithm):
             actor_pass = update.actor_forward(layers.actor, inputs)
             action = actor_pass.output
             q_pass = update.critic_forward(layers.critic, inputs, action)  # no weight gradients needed
-            batch_size = len(action)
             grad_action, _ = update.critic_backward(
                 layers.critic, q_pass, torch.full_like(q_pass.output, -1.0 / batch_size), weights=False
             )

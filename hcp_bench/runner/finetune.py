@@ -12,8 +12,8 @@ those of the final test). The finetuning directory `RUN/finetune/POOL/` (`test:E
 - `pretrained/` and `scratch/`: each a `progress.csv` (episodes and env steps since the arm
   began, wall seconds, the score and its metric) and the `checkpoint.pt` of its last row.
 
-Running the same command again continues an interrupted arm from its checkpoint (rows written
-after it are dropped) and skips a finished one; a different budget or schedule is refused.
+Running the same command again continues an interrupted arm from its checkpoint (a row is
+written before its checkpoint; one written after the last checkpoint is dropped and trained again) and skips a finished one; a different budget or schedule is refused.
 
 Algorithms whose state names their training robots (HCP-I's table of learned vectors) cannot
 be moved to new robots this way: they fit new robots with `adapt`.
@@ -196,7 +196,6 @@ def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, sch
         if rows:  # the first row scores the arm before it trains
             done = train_chunk(algorithm, unit, min(every, budget - done), done + start[unit]) - start[unit]
         result = score(algorithm)
-        algorithm.save(directory / "checkpoint.pt")
         other = "steps" if unit == "episodes" else "episodes"
         rows.append(
             {
@@ -208,6 +207,7 @@ def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, sch
             }
         )
         write_progress(directory, rows, FIELDS)
+        algorithm.save(directory / "checkpoint.pt")  # after the row, as in `hcp-bench run`
         value = f"{100 * result.mean:.1f} %" if result.metric == "success" else f"{result.mean:.1f}"
         report(f"{arm}: {unit} {done}/{budget}  {result.pool} {result.metric} {value}")
 

@@ -14,9 +14,9 @@ The run directory (`OUT/ALGO-SPLIT-seedN/`) holds:
 - `evaluation.json`: the final test on every test pool of the split (`test_trials` trials of
   `test_robots` robots, `hcp_bench.runner.evaluation`), written when training has finished.
 
-Every file is written atomically. `resume(directory)` continues from the checkpoint; rows of
-`progress.csv` written after it (by a run killed between the two writes) are dropped, so the
-curve and the checkpoint always agree.
+Every file is written atomically. `resume(directory)` continues from the checkpoint. Each row is written
+before the checkpoint it describes, so a run killed between the two writes leaves a row ahead
+of the checkpoint; resume drops it and writes it again, and no row is lost.
 """
 
 from __future__ import annotations
@@ -296,7 +296,6 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             )
             for pool in ("val", *sizes.zero_shot_pools)
         ]
-        algorithm.save(directory / "checkpoint.pt")
         wall = time.perf_counter() - started
         rows.append(
             {
@@ -309,6 +308,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             }
         )
         write_progress(directory, rows, sizes.progress_fields())
+        algorithm.save(directory / "checkpoint.pt")  # after the row: a kill between leaves an extra row, dropped on resume
         left = wall / max(done, 1) * (target - done)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
         report(

@@ -121,6 +121,32 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     assert main(["run", "--resume", str(directory)]) == 2  # finished: nothing to resume
 
 
+@pytest.mark.parametrize("saved", [False, True], ids=["before-the-checkpoint", "after-the-checkpoint"])
+def test_a_run_stopped_beside_its_second_checkpoint_loses_no_row(tmp_path, monkeypatch, saved):
+    """The window the random kill above rarely hits: the run stops just before (or just after)
+    writing the checkpoint of its second row."""
+    from hcp_baselines.ddpg_her.algorithm import DdpgHer
+
+    real, saves = DdpgHer.save, []
+
+    def stopping_at_the_second_save(self, path):
+        saves.append(path)
+        if len(saves) == 2 and saved:
+            real(self, path)
+        if len(saves) == 2:
+            raise RuntimeError("stopped")
+        real(self, path)
+
+    monkeypatch.setattr(DdpgHer, "save", stopping_at_the_second_save)
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "15", "--out", str(tmp_path)]
+    with pytest.raises(RuntimeError, match="stopped"):
+        main(argv)
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    assert main(["run", "--resume", str(directory)]) == 0
+    assert [int(row["episodes"]) for row in _progress(directory)] == [5, 10, 15]
+    assert json.loads((directory / "evaluation.json").read_text())["episodes"] == 15
+
+
 def test_a_run_stopped_in_its_final_test_resumes_with_the_pools_left(tmp_path, monkeypatch, capsys):
     """Pools tested before the stop are kept in DIR/tested/ and not tested again, unless they
     tested another policy."""

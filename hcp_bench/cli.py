@@ -25,12 +25,13 @@ class UserError(Exception):
 
 
 @contextmanager
-def reading_user_input() -> Iterator[None]:
-    """Turns the ValueError or FileNotFoundError of a library call that checks the user's input
-    (a spec file, a split or robot name, a count) into a UserError with the same message."""
+def reading_user_input(errors: tuple[type[Exception], ...] = (ValueError, FileNotFoundError)) -> Iterator[None]:
+    """Turns the ValueError or FileNotFoundError (or `errors`) of a library call that checks the
+    user's input (a spec file, a split or robot name, a count) into a UserError with the same
+    message. Only calls that check input go inside; the work they check goes after."""
     try:
         yield
-    except (ValueError, FileNotFoundError) as error:
+    except errors as error:
         raise UserError(str(error)) from error
 
 
@@ -88,13 +89,17 @@ def _robots_show(args: argparse.Namespace) -> None:
     print(save_png(image, args.out))
 
 
-def _check_image_path(path: Path) -> None:
-    """An image file name PIL can write, in a directory that exists."""
-    from PIL import Image
+IMAGE_EXTENSIONS = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+"""What `robots show --out` writes (PIL reads many more, `.psd` among them, but writes an RGB
+picture as these)."""
 
-    if path.suffix.lower() not in Image.registered_extensions():
+
+def _check_image_path(path: Path) -> None:
+    """An image file name of IMAGE_EXTENSIONS, in a directory that exists."""
+    if path.suffix.lower() not in IMAGE_EXTENSIONS:
         raise UserError(
-            f"--out {path}: name an image file (.png, .jpg, ...); {path.suffix or 'no extension'} is not one"
+            f"--out {path}: name an image file ({', '.join(IMAGE_EXTENSIONS)}); "
+            f"{path.suffix or 'no extension'} is not one"
         )
     if not path.parent.is_dir():
         raise UserError(f"--out {path}: no directory {path.parent} (create it first)")
@@ -103,7 +108,8 @@ def _check_image_path(path: Path) -> None:
 def _algos_list(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import algorithm_table
 
-    rows = algorithm_table()
+    with reading_user_input():  # an algorithm registered twice (by the installed packages)
+        rows = algorithm_table()
     width = max((len(row["name"]) for row in rows), default=4)
     for row in rows:
         origin = f"{row['distribution']} {row['version']}"
@@ -112,15 +118,16 @@ def _algos_list(args: argparse.Namespace) -> None:
 
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
-    from hcp_bench.runner import RunRequest, plan_run, resume, run_training
-    from hcp_bench.runner.train import PROTOCOLS, CannotRun
+    from hcp_bench.runner import RunRequest, plan_run, run_training
+    from hcp_bench.runner.train import PROTOCOLS, CannotRun, continue_run, reopen
 
     if args.resume is not None:
         with reading_user_input():  # a missing or broken run directory
             try:
-                resume(args.resume, bar=_show_bar(args))
-            except FileExistsError as error:
+                reopened = reopen(args.resume)
+            except FileExistsError as error:  # finished
                 raise UserError(str(error)) from error
+        continue_run(reopened, bar=_show_bar(args))  # what fails from here on is not the user's
         return
     if args.algo is None or args.split is None:
         raise UserError("give --algo and --split, or --resume DIR")
@@ -154,7 +161,7 @@ def _run(args: argparse.Namespace) -> None:
 
 
 def _finetune(args: argparse.Namespace) -> None:
-    from hcp_bench.runner.finetune import FinetuneRequest, finetune
+    from hcp_bench.runner.finetune import FinetuneRequest, prepare_finetune, run_finetune
     from hcp_bench.runner.train import CannotRun
 
     unit, budget = ("steps", args.steps) if args.steps is not None else ("episodes", args.episodes)
@@ -170,10 +177,10 @@ def _finetune(args: argparse.Namespace) -> None:
     )
     with reading_user_input():  # a missing run or checkpoint, a pool the split lacks, a changed schedule
         try:
-            directory = finetune(request)
+            plan = prepare_finetune(request)
         except CannotRun as error:
             raise UserError(str(error)) from error
-    print(directory)
+    print(run_finetune(plan))  # what fails from here on is not the user's
 
 
 def _pool_list(text: str | None) -> tuple[str, ...]:
@@ -189,8 +196,8 @@ def _show_bar(args: argparse.Namespace) -> bool:
 def _eval(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import get_algorithm
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
-    from hcp_bench.runner.evaluation import evaluation_env
-    from hcp_bench.runner.train import split_task
+    from hcp_bench.runner.evaluation import check_evaluation, evaluation_env
+    from hcp_bench.runner.train import check_family, split_task
 
     with reading_user_input():  # unknown algorithm or split, a missing or broken run directory
         if args.run_dir is not None:
@@ -206,14 +213,18 @@ def _eval(args: argparse.Namespace) -> None:
             if algorithm_class.learns:
                 raise ValueError(f"{args.algo} learns: give the run directory of a trained one (--run DIR)")
             split, task = args.split, split_task(args.split, args.task)
+            check_family(algorithm_class, task)
 
             def factory(index: int = 0, cls=algorithm_class):
                 return evaluation_env(cls, split, pools_to_test(split)[0], task)
 
             algorithm = algorithm_class(algorithm_class.preset("paper"), factory, seed=args.seed)
         pools = args.pool.split(",") if args.pool else list(pools_to_test(split))
-        results = []
         for pool in pools:
+            check_evaluation(split, pool, args.trials, args.robots)
+    results = []  # what fails from here on is not the user's
+    for pool in pools:
+        with _episode_progress(pool, args.trials * args.robots, quiet=args.json or args.quiet) as progress:
             result = evaluate_pool(
                 algorithm,
                 split,
@@ -223,29 +234,43 @@ def _eval(args: argparse.Namespace) -> None:
                 robots=args.robots,
                 seed=args.seed,
                 hopper_steps=args.hopper_steps,
-                progress=None if args.json else _episode_progress(pool),
+                progress=progress,
             )
-            results.append(result)
-            if not args.json:
-                print(result.summary(), flush=True)
+        results.append(result)
+        if not args.json:
+            print(result.summary(), flush=True)
     if args.json:
         print(json.dumps({"algorithm": algorithm.name, "results": [r.to_dict() for r in results]}, indent=2))
 
 
-def _episode_progress(pool: str):
-    def report(done: int, total: int) -> None:
-        if done % 100 == 0 or done == total:
-            print(f"  {pool}: {done}/{total} episodes", file=sys.stderr, flush=True)
+@contextmanager
+def _episode_progress(pool: str, total: int, quiet: bool) -> Iterator:
+    """`evaluate_pool`'s progress on stderr: a bar (tqdm) on a terminal, else a line every 100
+    episodes; nothing with --json or --quiet."""
+    from tqdm import tqdm
 
-    return report
+    if quiet:
+        yield None
+        return
+    bar = sys.stderr.isatty()
+    with tqdm(total=total, desc=pool, unit="episode", disable=not bar, dynamic_ncols=True) as progress_bar:
+
+        def report(done: int, total: int) -> None:
+            progress_bar.update(done - progress_bar.n)
+            if not bar and (done % 100 == 0 or done == total):
+                print(f"  {pool}: {done}/{total} episodes", file=sys.stderr, flush=True)
+
+        yield report
 
 
 def _leaderboard_build(args: argparse.Namespace) -> None:
+    from hcp_bench.files import BrokenFile
     from hcp_bench.leaderboard import build
 
     if not Path(args.runs).is_dir():
         raise UserError(f"no runs directory at {args.runs}")
-    written = build(Path(args.runs), Path(args.out))
+    with reading_user_input((BrokenFile,)):  # a run directory's broken run.json or evaluation.json
+        written = build(Path(args.runs), Path(args.out))
     if not written:
         print(f"no finished runs (with evaluation.json) under {args.runs}")
     for task, path in sorted(written.items()):
@@ -262,6 +287,9 @@ def _leaderboard_export(args: argparse.Namespace) -> None:
 
 def _plot(args: argparse.Namespace) -> None:
     from hcp_bench import plots
+    from hcp_bench.files import BrokenFile
+
+    nothing_to_plot = (plots.NoRuns, BrokenFile)
 
     out = Path(args.out)
     if out.suffix.lower() != ".png":
@@ -273,14 +301,14 @@ def _plot(args: argparse.Namespace) -> None:
 
         if args.run_dir is None:
             raise UserError("plot finetune needs --run DIR (a run directory) and --pool (the pool fine-tuned on)")
-        with reading_user_input():  # not a fine-tuning directory
+        with reading_user_input(nothing_to_plot):  # not a fine-tuning directory
             print(plots.finetune_curves(finetune_directory(args.run_dir, args.pool), out))
         return
     if not Path(args.runs).is_dir():
         raise UserError(f"no runs directory at {args.runs}")
     if args.kind != "damping" and args.split is None:
         raise UserError(f"plot {args.kind} needs --split")
-    with reading_user_input():  # no matching runs
+    with reading_user_input(nothing_to_plot):  # no matching runs, a broken file among them
         if args.kind == "curves":
             path = plots.learning_curves(Path(args.runs), args.split, out, pool=args.pool)
         elif args.kind == "zero-shot":
@@ -292,7 +320,7 @@ def _plot(args: argparse.Namespace) -> None:
 
 def _sweep(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
-    from hcp_bench.runner.sweep import parse_seeds, sweep, sweep_requests
+    from hcp_bench.runner.sweep import check_backend, parse_seeds, sweep, sweep_requests
 
     with reading_user_input():  # unknown names, a bad seed range or budget, Ray missing
         budget = Budget(episodes=args.episodes) if args.episodes is not None else None
@@ -308,15 +336,16 @@ def _sweep(args: argparse.Namespace) -> None:
             zero_shot=_pool_list(args.zero_shot),
             overrides=args.set,
         )
-        print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
-        outcomes = sweep(
-            requests,
-            backend=args.backend,
-            workers=args.workers,
-            address=args.address,
-            retries=args.retries,
-            boards=Path(args.boards),
-        )
+        check_backend(args.backend, args.workers)
+    print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
+    outcomes = sweep(  # what fails from here on is not the user's (a failed run is an outcome)
+        requests,
+        backend=args.backend,
+        workers=args.workers,
+        address=args.address,
+        retries=args.retries,
+        boards=Path(args.boards),
+    )
     failed = [outcome for outcome in outcomes if outcome["status"] == "failed"]
     if failed:
         raise UserError(
@@ -385,8 +414,8 @@ class _ShowDefaults(argparse.RawDescriptionHelpFormatter):
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
         default = action.default
-        shown = default is not None and default is not False and default is not argparse.SUPPRESS
-        if action.option_strings and shown and "%(default)" not in text:
+        shown = not any(default is hidden for hidden in (None, False, argparse.SUPPRESS)) and default != []
+        if action.option_strings and shown and "default" not in text:  # not when the help says it
             text += " (default: %(default)s)"
         return text
 
@@ -447,7 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--pool", choices=("train", "val", "test"), default="train", help="bank group of the type")
     show.add_argument("--tool", choices=TOOLS, default="gripper", help="the tool at the wrist")
     show.add_argument("--grid", action="store_true", help="robot --index of every type (train) in one picture")
-    show.add_argument("--out", default="robot.png", help="the PNG to write")
+    show.add_argument("--out", default="robot.png", help="the image to write (.png, .jpg, .bmp, .tif or .webp)")
     show.set_defaults(run=_robots_show)
 
     splits = commands.add_parser("splits", help="the frozen held-out robot splits").add_subparsers(
@@ -471,13 +500,16 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its last checkpoint")
     run.add_argument("--task", help="the split's task, for splits with several (dynamics-only, novel)")
     run.add_argument(
-        "--preset", choices=("smoke", "cpu", "paper"), default="smoke", help="smoke: a minute; cpu: two cores; paper"
+        "--preset",
+        choices=("smoke", "cpu", "paper"),
+        default="smoke",
+        help="the configuration, budget and test sizes: smoke, a minute (10 episodes, a test of 2 robots); cpu, "
+        "a few hours on one core (4,000 episodes on a manipulator, 1 M steps on the hopper; the paper's 10 x 100 "
+        "test); paper, the paper's hyper-parameters and test, with no budget of its own (give --episodes or --steps)",
     )
     budget = run.add_mutually_exclusive_group()
-    budget.add_argument(
-        "--episodes", type=int, help="training episodes (10 when neither --episodes nor --steps is given)"
-    )
-    budget.add_argument("--steps", type=int, help="training env steps")
+    budget.add_argument("--episodes", type=int, help="training episodes (default: the preset's budget)")
+    budget.add_argument("--steps", type=int, help="training env steps (default: the preset's budget)")
     run.add_argument("--seed", type=int, default=0, help="the run's seed")
     run.add_argument(
         "--set",
@@ -518,15 +550,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--algo", help="the algorithm (oracle, zero-action, random need no --run)")
     evaluate.add_argument("--run", dest="run_dir", help="a run directory written by `hcp-bench run`")
-    evaluate.add_argument("--split", help="the split whose pools to test")
-    evaluate.add_argument("--task", help="the split's task, for splits with several")
-    evaluate.add_argument("--pool", help="pools, comma-separated")
+    evaluate.add_argument("--split", help="the split whose pools to test (default: the run's split)")
+    evaluate.add_argument(
+        "--task", help="the split's task, for splits with several (default: the run's task, or the split's only one)"
+    )
+    evaluate.add_argument("--pool", help="pools, comma-separated (default: every test pool of the split)")
     evaluate.add_argument("--trials", type=int, default=10, help="trials per pool")
     evaluate.add_argument("--robots", type=int, default=100, help="robots per trial")
     evaluate.add_argument("--seed", type=int, default=0, help="first reset seed")
     evaluate.add_argument("--hopper-steps", type=int, default=2048, help="steps of a hopper episode")
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
+    evaluate.add_argument(
+        "--quiet", action="store_true", help="no progress (a bar on a terminal, else a line every 100 episodes)"
+    )
     evaluate.set_defaults(run=_eval)
 
     board = commands.add_parser("leaderboard", help="leaderboards from finished runs").add_subparsers(
@@ -538,8 +575,8 @@ def build_parser() -> argparse.ArgumentParser:
     board_build.set_defaults(run=_leaderboard_build)
     board_export = board.add_parser("export", help="write the boards out as one CSV or a Markdown table")
     board_export.add_argument("--csv", required=True, help="the file to write")
-    board_export.add_argument("--task", help="one task's board")
-    board_export.add_argument("--format", choices=("csv", "md"), default="csv", help="default: csv")
+    board_export.add_argument("--task", help="one task's board (default: every board)")
+    board_export.add_argument("--format", choices=("csv", "md"), default="csv", help="CSV, or a Markdown table")
     board_export.add_argument("--boards", default="leaderboards", help="folder of the boards")
     board_export.set_defaults(run=_leaderboard_export)
 
@@ -550,7 +587,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--task", help="the task, for splits with several")
     sweep.add_argument("--preset", choices=("smoke", "cpu", "paper"), default="smoke", help="every run's preset")
     sweep_budget = sweep.add_mutually_exclusive_group()
-    sweep_budget.add_argument("--episodes", type=int, help="training episodes per run (default: 10)")
+    sweep_budget.add_argument("--episodes", type=int, help="training episodes per run (default: the preset's budget)")
     sweep_budget.add_argument("--steps", type=int, help="training env steps per run")
     sweep.add_argument("--zero-shot", metavar="POOLS", help="as run's; held-out: each split's held-out pool")
     sweep.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="as run's, for every run")

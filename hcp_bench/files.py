@@ -1,12 +1,15 @@
-"""Writing files so that a reader never sees half of one (concurrent workers, interrupted runs)."""
+"""Writing files so that a reader never sees half of one (concurrent workers, interrupted runs),
+and reading a run's JSON back with an error that names the file."""
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 
 @contextmanager
@@ -25,3 +28,21 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         if os.path.exists(temporary):
             os.remove(temporary)
+
+
+class BrokenFile(ValueError):
+    """A file of a run or board that cannot be read as it should be: what is wrong, and where."""
+
+
+def read_json(path: str | os.PathLike, needs: frozenset[str] | set[str] = frozenset()) -> Any:
+    """The JSON object in `path`; a BrokenFile naming the path if it is not JSON, or lacks a
+    key of `needs`."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as error:
+        raise BrokenFile(f"{path} is not readable JSON ({error})") from error
+    missing = sorted(set(needs) - set(data)) if isinstance(data, dict) else sorted(needs)
+    if missing:
+        raise BrokenFile(f"{path} lacks {missing}")
+    return data

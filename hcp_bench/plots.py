@@ -21,11 +21,16 @@ fine-tuning directory, and writes a PNG.
 from __future__ import annotations
 
 import csv
-import json
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+
+from hcp_bench.files import read_json
+
+
+class NoRuns(ValueError):
+    """No run under the folder matches what the plot needs."""
 
 
 def _pyplot():
@@ -39,7 +44,7 @@ def _pyplot():
 
 def _runs(runs: Path, split: str | None = None):
     for info_path in sorted(Path(runs).glob("**/run.json")):
-        info = json.loads(info_path.read_text())
+        info = read_json(info_path)
         if split is None or info.get("split") == split:
             yield info_path.parent, info
 
@@ -65,7 +70,7 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
         curves[info["algorithm"]].append({int(row[unit]): float(row[column]) for row in rows})
     if not curves:
         scored = "a progress.csv" if pool == "val" else f"{pool} scored as it trained (run --zero-shot {pool})"
-        raise ValueError(f"no run of split {split!r} with {scored} under {runs}")
+        raise NoRuns(f"no run of split {split!r} with {scored} under {runs}")
     scale, label = _percent(metric)
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(7, 4.5))
@@ -92,7 +97,7 @@ def _final_results(runs: Path, split: str | None):
         path = directory / "evaluation.json"
         if not path.is_file():
             continue
-        for result in json.loads(path.read_text())["results"]:
+        for result in read_json(path, {"results"})["results"]:
             key = (info["algorithm"], result["pool"])
             scores[key] += [trial["score"] for trial in result["trials"]]
             lengths[key] += [trial["length"] for trial in result["trials"]]
@@ -105,7 +110,7 @@ def _final_results(runs: Path, split: str | None):
 def zero_shot(runs: Path, split: str, out: Path) -> Path:
     scores, _, pools, metric = _final_results(runs, split)
     if not scores:
-        raise ValueError(f"no finished run of split {split!r} (with evaluation.json) under {runs}")
+        raise NoRuns(f"no finished run of split {split!r} (with evaluation.json) under {runs}")
     algorithms = sorted({algorithm for algorithm, _ in scores})
     scale, label = _percent(metric)
     plt = _pyplot()
@@ -126,7 +131,7 @@ def zero_shot(runs: Path, split: str, out: Path) -> Path:
 def damping_violins(runs: Path, out: Path) -> Path:
     scores, lengths, pools, metric = _final_results(runs, "damping-stress")
     if not scores:
-        raise ValueError(f"no finished run of split 'damping-stress' under {runs}")
+        raise NoRuns(f"no finished run of split 'damping-stress' under {runs}")
     algorithms = sorted({algorithm for algorithm, _ in scores})
     scale, label = _percent(metric)
     plt = _pyplot()
@@ -150,8 +155,8 @@ def damping_violins(runs: Path, out: Path) -> Path:
 def finetune_curves(directory: Path, out: Path) -> Path:
     plan_path = Path(directory) / "finetune.json"
     if not plan_path.is_file():
-        raise ValueError(f"{directory} is not a fine-tuning directory (it has no finetune.json)")
-    plan = json.loads(plan_path.read_text())
+        raise NoRuns(f"{directory} is not a fine-tuning directory (it has no finetune.json)")
+    plan = read_json(plan_path)
     unit = plan["schedule"]["unit"]
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(7, 4.5))

@@ -57,10 +57,34 @@ def test_show_writes_a_picture(tmp_path):
     assert len(set(image.convert("RGB").tobytes())) > 10  # something was drawn
 
 
-@pytest.mark.parametrize("out, message", [("robot.txt", "name an image file"), ("missing/robot.png", "no directory")])
+@pytest.mark.parametrize(
+    "out, message",
+    [
+        ("robot.txt", "name an image file"),
+        ("robot.psd", "name an image file"),  # PIL reads it, but cannot write it
+        ("missing/robot.png", "no directory"),
+    ],
+)
 def test_show_refuses_an_out_it_cannot_write_as_asked(tmp_path, capsys, out, message):
     assert main(["robots", "show", "--out", str(tmp_path / out)]) == 2
     assert message in capsys.readouterr().err and not (tmp_path / "missing").exists()
+
+
+def test_show_grid_hands_the_tool_to_the_grid(tmp_path, monkeypatch):
+    """`--grid --tool peg` draws the grid with pegs (tests/sim/test_render.py checks the pegs)."""
+    import numpy as np
+
+    from hcp_bench.sim import render
+
+    drawn = []
+
+    def grid(specs, tool):
+        drawn.append((len(specs), tool))
+        return np.zeros((8, 8, 3), dtype=np.uint8)
+
+    monkeypatch.setattr(render, "render_grid", grid)
+    assert main(["robots", "show", "--grid", "--tool", "peg", "--out", str(tmp_path / "grid.png")]) == 0
+    assert drawn == [(12, "peg")] and (tmp_path / "grid.png").is_file()
 
 
 def test_splits_list_and_show(capsys):

@@ -26,7 +26,8 @@ def test_every_option_has_help_and_shows_its_default():
         text = parser.format_help()
         for action in parser._actions:
             default = action.default
-            if action.option_strings and default is not None and default is not False and default != argparse.SUPPRESS:
+            hidden = any(default is value for value in (None, False, argparse.SUPPRESS)) or default == []
+            if action.option_strings and not hidden:  # an empty list of --set changes is not shown
                 assert f"(default: {action.default})" in " ".join(text.split()), (parser.prog, action.dest)
 
 

@@ -74,6 +74,15 @@ def test_plot_reports_bad_input_in_one_line(argv, message, tmp_path, capsys):
     assert message in capsys.readouterr().err
 
 
+def test_a_broken_run_json_is_named_in_one_line(tmp_path, capsys):
+    (tmp_path / "some-run").mkdir()
+    (tmp_path / "some-run" / "run.json").write_text("{")
+    assert (
+        main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(tmp_path / "x.png")]) == 2
+    )
+    assert "some-run/run.json is not readable JSON" in capsys.readouterr().err
+
+
 def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):
     directory = tmp_path / "hcp-e-reacher-E-seed0" / "finetune" / "test-E"
     for arm, scores in (("pretrained", (0.3, 0.6, 0.8)), ("scratch", (0.0, 0.1, 0.2))):

@@ -91,6 +91,10 @@ class Algorithm(ABC):
     """One line: what the policy is given about the robot (shown by `hcp-bench algos list`)."""
     hardware: ClassVar[str | None] = None
     """The `HardwareObservation` kind its observations need, or None for none."""
+    families: ClassVar[tuple[str, ...]] = ("manipulator", "hopper")
+    """The robot families whose tasks it can act on (`hcp_bench.envs.tasks`: the manipulator
+    tasks, reacher and peg insertion, and the hopper); a run or evaluation on another is refused
+    before anything starts."""
     learns: ClassVar[bool] = True
     """False for the reference rows (oracle, zero-action, random): evaluated without training."""
     repeatable: ClassVar[bool] = False

@@ -48,7 +48,7 @@ def registrations() -> dict[str, Registration]:
         distribution = entry.dist.name if entry.dist is not None else "?"
         version = entry.dist.version if entry.dist is not None else "?"
         if entry.name in found:
-            if found[entry.name].entry_point.value == entry.value:
+            if found[entry.name].entry_point.value == entry.value and found[entry.name].distribution == distribution:
                 continue  # the same distribution seen twice on the path
             raise ValueError(
                 f"algorithm {entry.name!r} is registered twice: by {found[entry.name].distribution} "

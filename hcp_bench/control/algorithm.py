@@ -18,6 +18,7 @@ class OracleAlgorithm(Algorithm):
     name = "oracle"
     conditions_on = "the true robot model and simulator state (model-based controller, no learning)"
     presets = {"smoke": NoConfig(), "cpu": NoConfig(), "paper": NoConfig()}
+    families = ("manipulator",)  # a planner for the goal tasks
     learns = False
     repeatable = True  # a fresh controller (and generator) per env
 

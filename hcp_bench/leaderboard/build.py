@@ -9,7 +9,9 @@ docs/leaderboards.md):
   as the paper reports a single model's 10 trials;
 - `iqm`, `iqm_low`, `iqm_high`: the interquartile mean of the seeds' scores (each seed's mean
   over its trials) with a 95 % bootstrap interval over seeds (scipy, 2,000 resamples, seeded;
-  with one seed the interval is that seed's score). Stratified by pool: each row is one pool;
+  with one seed the interval is that seed's score). A stratified bootstrap (rliable's)
+  resamples runs within each task; a row holds one pool, the one stratum, so resampling its
+  seeds is that bootstrap;
 - provenance: distribution and version, config, split and bank hashes, git commits, hardware,
   finish date, and the command that reproduces the row.
 
@@ -32,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from hcp_bench.files import atomic_path
+from hcp_bench.files import atomic_path, read_json
 
 COLUMNS = (
     "task",
@@ -44,6 +46,8 @@ COLUMNS = (
     "preset",
     "budget_episodes",
     "budget_steps",
+    "trained_episodes",
+    "trained_steps",
     "seeds",
     "seed_list",
     "metric",
@@ -75,8 +79,8 @@ def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, 
         run_path = directory / "run.json"
         if not run_path.is_file():
             continue
-        run = {**json.loads(run_path.read_text()), "_directory": str(directory)}
-        yield directory, run, json.loads(evaluation_path.read_text())
+        run = {**read_json(run_path, {"task", "split", "algorithm", "preset"}), "_directory": str(directory)}
+        yield directory, run, read_json(evaluation_path, {"results"})
 
 
 def config_sha256(config: dict[str, Any]) -> str:
@@ -154,6 +158,8 @@ def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "preset": preset,
         "budget_episodes": episodes,
         "budget_steps": steps,
+        "trained_episodes": _mean_count(members, "episodes"),
+        "trained_steps": _mean_count(members, "steps"),
         "seeds": len(seeds),
         "seed_list": " ".join(str(seed) for seed in seeds),
         "metric": members[0][2]["metric"],
@@ -175,6 +181,13 @@ def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "date": max(str(e.get("finished_at", "")) for _, e, _ in members),
         "command": reproducing_command(first, seeds),
     }
+
+
+def _mean_count(members: list[tuple[dict, dict, dict]], unit: str) -> int | str:
+    """The seeds' mean count of episodes or env steps trained (`evaluation.json`); empty where
+    a run did not record it."""
+    counts = [evaluation.get(unit) for _, evaluation, _ in members]
+    return "" if None in counts else round(float(np.mean(counts)))
 
 
 def _training_seconds(run: dict[str, Any], evaluation: dict[str, Any]) -> float:

@@ -12,8 +12,9 @@ those of the final test). The finetuning directory `RUN/finetune/POOL/` (`test:E
 - `pretrained/` and `scratch/`: each a `progress.csv` (episodes and env steps since the arm
   began, wall seconds, the score and its metric) and the `checkpoint.pt` of its last row.
 
-Running the same command again continues an interrupted arm from its checkpoint (a row is
-written before its checkpoint; one written after the last checkpoint is dropped and trained again) and skips a finished one; a different budget or schedule is refused.
+Running the same command again continues an interrupted arm from its checkpoint (each row is
+written before its checkpoint; a row after the last checkpoint is dropped and trained again)
+and skips a finished one; a different budget or schedule is refused.
 
 Algorithms whose state names their training robots (HCP-I's table of learned vectors) cannot
 be moved to new robots this way: they fit new robots with `adapt`.
@@ -29,6 +30,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from hcp_bench.algorithms import Algorithm, get_algorithm
 from hcp_bench.runner.evaluation import evaluate_pool
@@ -83,6 +85,30 @@ def finetune_directory(run: str | Path, pool: str) -> Path:
 
 def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) -> Path:
     """Runs (or continues) both arms of `request`; the finetuning directory."""
+    return run_finetune(prepare_finetune(request), report)
+
+
+@dataclass(frozen=True)
+class FinetunePlan:
+    """A checked fine-tuning request, its `finetune.json` written: what `run_finetune` trains."""
+
+    request: FinetuneRequest
+    info: dict
+    """The source run's `run.json`."""
+    algorithm_class: type[Algorithm]
+    factory: Any
+    device: str
+    schedule: dict
+    start: dict
+    """The source run's episodes and steps when fine-tuning began."""
+    pretrained: Algorithm | None
+    """The source run's policy on the new pool, if loaded while checking."""
+
+
+def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
+    """Checks `request` against its source run and writes `finetune.json` on the first call: a
+    ValueError, FileNotFoundError or CannotRun for a request that cannot run (the command line
+    reports these as the user's; what `run_finetune` raises is not)."""
     info = info_of(Path(request.run))
     if request.unit not in ("episodes", "steps") or request.budget < 1:
         raise ValueError(f"finetune: expected a budget of at least 1 episode or step, got {request.budget}")
@@ -106,6 +132,13 @@ def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) ->
     if not (directory / "finetune.json").exists():  # loaded here to refuse before anything is written
         pretrained = _load_onto_pool(algorithm_class, checkpoint, factory, device)
     plan = _plan(directory, info, request, schedule, pretrained)
+    return FinetunePlan(request, info, algorithm_class, factory, device, schedule, plan["start"], pretrained)
+
+
+def run_finetune(plan: FinetunePlan, report: Callable[[str], None] = print) -> Path:
+    """Trains the arms of a prepared fine-tuning; the finetuning directory."""
+    request, info, algorithm_class = plan.request, plan.info, plan.algorithm_class
+    factory, device = plan.factory, plan.device
 
     def score(algorithm: Algorithm):
         return evaluate_pool(
@@ -114,7 +147,7 @@ def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) ->
             request.pool,
             info["task"],
             trials=1,
-            robots=robots,
+            robots=plan.schedule["robots"],
             seed=SCORE_SEED,
             hopper_steps=VALIDATION_HOPPER_STEPS,
         )
@@ -124,16 +157,17 @@ def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) ->
         return algorithm_class(config, factory, seed=int(info["seed"]), device=device)
 
     for arm in ARMS[: 2 if request.scratch else 1]:
-        arm_directory = directory / arm
-        start = plan["start"] if arm == "pretrained" else {"episodes": 0, "steps": 0}
+        arm_directory = request.directory / arm
+        start = plan.start if arm == "pretrained" else {"episodes": 0, "steps": 0}
         if (arm_directory / "checkpoint.pt").is_file():
             algorithm = _load_onto_pool(algorithm_class, arm_directory / "checkpoint.pt", factory, device)
         elif arm == "pretrained":
-            algorithm = pretrained or _load_onto_pool(algorithm_class, checkpoint, factory, device)
+            checkpoint = Path(request.run) / "checkpoint.pt"
+            algorithm = plan.pretrained or _load_onto_pool(algorithm_class, checkpoint, factory, device)
         else:
             algorithm = fresh()
-        _train_arm(algorithm, arm, arm_directory, start, schedule, score, report)
-    return directory
+        _train_arm(algorithm, arm, arm_directory, start, plan.schedule, score, report)
+    return request.directory
 
 
 def _load_onto_pool(algorithm_class: type[Algorithm], checkpoint: Path, factory, device: str) -> Algorithm:
@@ -212,4 +246,4 @@ def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, sch
         report(f"{arm}: {unit} {done}/{budget}  {result.pool} {result.metric} {value}")
 
 
-__all__ = ["ARMS", "FinetuneRequest", "finetune"]
+__all__ = ["ARMS", "FinetunePlan", "FinetuneRequest", "finetune", "prepare_finetune", "run_finetune"]

@@ -131,11 +131,9 @@ def sweep(
     boards: Path | None = Path("leaderboards"),
     report: Callable[[str], None] = print,
 ) -> list[dict[str, Any]]:
-    """Runs every request on `backend`; each run's outcome, in the requests' order."""
-    if backend not in BACKENDS:
-        raise ValueError(f"backend: expected one of {list(BACKENDS)}, got {backend!r}")
-    if workers < 1:
-        raise ValueError(f"workers: expected at least 1, got {workers}")
+    """Runs every request on `backend`; each run's outcome, in the requests' order (a run that
+    failed after its retries has the status `failed` and its error)."""
+    check_backend(backend, workers)
     run = _run_on_ray if backend == "ray" else _run_locally
     outcomes = run(list(requests), workers=workers, address=address, retries=retries, report=report)
     if boards is not None and requests:
@@ -144,6 +142,20 @@ def sweep(
         for task, path in sorted(build(Path(requests[0].out), Path(boards)).items()):
             report(f"leaderboard {task}: {path}")
     return outcomes
+
+
+def check_backend(backend: str, workers: int) -> None:
+    """The ValueError `sweep` raises for these arguments (an unknown backend, fewer than one
+    worker, Ray not installed), before anything runs."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend: expected one of {list(BACKENDS)}, got {backend!r}")
+    if workers < 1:
+        raise ValueError(f"workers: expected at least 1, got {workers}")
+    if backend == "ray":
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ValueError("--backend ray needs Ray: pip install 'hcp-bench[ray]'") from None
 
 
 def _run_locally(requests, *, workers, address, retries, report) -> list[dict[str, Any]]:
@@ -182,10 +194,8 @@ def exit_with_parent(parent: int, period: float = 1.0) -> None:
 
 
 def _run_on_ray(requests, *, workers, address, retries, report) -> list[dict[str, Any]]:
-    try:
-        import ray
-    except ImportError:
-        raise ValueError("--backend ray needs Ray: pip install 'hcp-bench[ray]'") from None
+    import ray
+
     started_here = not ray.is_initialized()
     if started_here:
         if address:
@@ -198,7 +208,11 @@ def _run_on_ray(requests, *, workers, address, retries, report) -> list[dict[str
         references = [task.remote(request) for request in requests]
         outcomes = []
         for request, reference in zip(requests, references):
-            outcome = ray.get(reference)
+            try:
+                outcome = ray.get(reference)
+            except ray.exceptions.RayError as error:  # failed after its retries; the other runs go on
+                cause = getattr(error, "cause", None) or error
+                outcome = {"directory": str(request.directory), "status": "failed", "error": f"{cause}"}
             report(f"{request.directory}: {outcome['status']}")
             outcomes.append(outcome)
         return outcomes

@@ -14,9 +14,9 @@ The run directory (`OUT/ALGO-SPLIT-seedN/`) holds:
 - `evaluation.json`: the final test on every test pool of the split (`test_trials` trials of
   `test_robots` robots, `hcp_bench.runner.evaluation`), written when training has finished.
 
-Every file is written atomically. `resume(directory)` continues from the checkpoint. Each row is written
-before the checkpoint it describes, so a run killed between the two writes leaves a row ahead
-of the checkpoint; resume drops it and writes it again, and no row is lost.
+Every file is written atomically. `resume(directory)` continues from the checkpoint. Each row
+is written before the checkpoint it describes, so a run killed between the two writes leaves
+a row ahead of the checkpoint; resume drops it and writes it again, and no row is lost.
 """
 
 from __future__ import annotations
@@ -39,12 +39,21 @@ from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
 from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import UNCHECKED, get_task
-from hcp_bench.files import atomic_path
+from hcp_bench.files import atomic_path, read_json
 from hcp_bench.robots.splits import load_split, split_sha256
 
 PRESETS = ("smoke", "cpu", "paper")
-DEFAULT_BUDGET = Budget(episodes=10)
-"""What `run` trains for when neither --episodes nor --steps is given (a smoke-sized run)."""
+PRESET_BUDGETS: dict[str, dict[str, Budget]] = {
+    "smoke": {"manipulator": Budget(episodes=10), "hopper": Budget(episodes=10)},
+    "cpu": {"manipulator": Budget(episodes=4_000), "hopper": Budget(steps=1_000_000)},
+    "paper": {},
+}
+"""What `run` trains for when neither --episodes nor --steps is given, by preset and robot
+family. `smoke`: a minute. `cpu`: a few hours on one core of the 2-core machine (docs/
+algorithms.md: `hcp-e` on reacher-E reached 96 % validation success at 3,000 episodes, about
+2.5 s an episode; PPO reached a return of 1,500 on the nominal hopper within 150 k steps, and
+1 M steps is issue 11's budget). `paper`: none; the paper gives no training length and the
+authors' code trains until it is stopped, so a `paper` run names its budget."""
 
 
 class CannotRun(ValueError):
@@ -123,7 +132,9 @@ class RunRequest:
     algorithm: str
     split: str
     preset: str = "smoke"
-    budget: Budget = DEFAULT_BUDGET
+    budget: Budget | None = None
+    """None: the preset's budget for the task (`PRESET_BUDGETS`); none for an algorithm that
+    does not learn (`oracle`, `zero-action`, `random`)."""
     seed: int = 0
     out: Path = Path("runs")
     task: str | None = None
@@ -197,7 +208,34 @@ def plan_run(request: RunRequest) -> RunPlan:
     resolved = test_pools_named(request.split, request.sizes.zero_shot_pools)
     if resolved != request.sizes.zero_shot_pools:  # `held-out` named
         request = dataclasses.replace(request, protocol=request.sizes.with_changes(zero_shot_pools=resolved))
-    return RunPlan(request, algorithm_class, config, split_task(request.split, request.task))
+    task = split_task(request.split, request.task)
+    check_family(algorithm_class, task)
+    if request.budget is None:
+        budget = preset_budget(request.preset, task) if algorithm_class.learns else Budget(episodes=0)
+        request = dataclasses.replace(request, budget=budget)
+    return RunPlan(request, algorithm_class, config, task)
+
+
+def check_family(algorithm_class: type[Algorithm], task: str) -> None:
+    """A ValueError if the algorithm cannot act on the task's robots (`Algorithm.families`)."""
+    family = get_task(task).family
+    if family not in algorithm_class.families:
+        raise ValueError(
+            f"{algorithm_class.name} acts on {' and '.join(algorithm_class.families)} tasks; {task} is a {family} task"
+        )
+
+
+def preset_budget(preset: str, task: str) -> Budget:
+    """The preset's training budget on `task` (`PRESET_BUDGETS`); a ValueError for `paper`."""
+    if preset not in PRESET_BUDGETS:
+        raise ValueError(f"preset: expected one of {list(PRESETS)}, got {preset!r}")
+    budget = PRESET_BUDGETS[preset].get(get_task(task).family)
+    if budget is None:
+        raise ValueError(
+            f"preset {preset!r} has no training budget (the paper gives none, and the authors' code trains "
+            "until stopped): give --episodes or --steps"
+        )
+    return budget
 
 
 def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = print, bar: bool = False) -> Path:
@@ -226,6 +264,24 @@ def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bo
     """Continues the run in `directory` from its last checkpoint to its budget, then tests it.
 
     A run killed before its first checkpoint starts again from the beginning."""
+    return continue_run(reopen(directory), report, bar)
+
+
+@dataclass(frozen=True)
+class Reopened:
+    """A run directory read back and its algorithm loaded, ready to continue (`continue_run`)."""
+
+    algorithm: Algorithm
+    plan: RunPlan
+    directory: Path
+    rows: list[dict]
+    """`progress.csv`'s rows up to the checkpoint."""
+
+
+def reopen(directory: str | Path) -> Reopened:
+    """Reads the run in `directory` and loads its checkpoint, writing nothing: a ValueError or
+    FileNotFoundError for a missing or broken run directory, a FileExistsError for a finished
+    run (the command line reports these as the user's; what `continue_run` raises is not)."""
     directory = Path(directory)
     plan = plan_run(_request_of(info_of(directory), directory))
     if (directory / "evaluation.json").exists():
@@ -239,11 +295,17 @@ def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bo
         )
     counts = _counts(algorithm)
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
+    return Reopened(algorithm, plan, directory, rows)
+
+
+def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool = False) -> Path:
+    """Trains a reopened run on to its budget and tests it; its directory."""
+    counts = _counts(run.algorithm)
     episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
     # the curve agrees with the checkpoint from here on
-    write_progress(directory, rows, plan.request.sizes.progress_fields())
-    report(f"resuming {directory} at episode {episodes}, step {steps}")
-    return _continue(algorithm, plan, directory, rows, report, bar)
+    write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
+    report(f"resuming {run.directory} at episode {episodes}, step {steps}")
+    return _continue(run.algorithm, run.plan, run.directory, run.rows, report, bar)
 
 
 def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[dict], report, bar: bool) -> Path:
@@ -308,7 +370,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             }
         )
         write_progress(directory, rows, sizes.progress_fields())
-        algorithm.save(directory / "checkpoint.pt")  # after the row: a kill between leaves an extra row, dropped on resume
+        algorithm.save(directory / "checkpoint.pt")  # after its row: a kill between leaves a row resume drops
         left = wall / max(done, 1) * (target - done)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
         report(
@@ -469,14 +531,11 @@ def info_of(directory: Path) -> dict[str, Any]:
     path = Path(directory) / "run.json"
     if not path.is_file():
         raise FileNotFoundError(f"{directory} is not a run directory (it has no run.json)")
-    try:
-        info = json.loads(path.read_text())
-    except json.JSONDecodeError as error:
-        raise ValueError(f"{path} is not readable JSON ({error})") from error
-    missing = {"algorithm", "split", "task", "preset", "seed", "budget"} - set(info)
-    if missing:
-        raise ValueError(f"{path} lacks {sorted(missing)}")
-    return info
+    return read_json(path, RUN_KEYS)
+
+
+RUN_KEYS = frozenset({"algorithm", "split", "task", "preset", "seed", "budget"})
+"""What every `run.json` holds."""
 
 
 def _request_of(info: dict[str, Any], directory: Path) -> RunRequest:

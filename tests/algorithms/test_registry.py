@@ -44,6 +44,20 @@ def test_a_name_registered_twice_is_an_error(monkeypatch):
         registrations()
 
 
+def test_one_target_registered_by_two_distributions_is_an_error_and_algos_list_says_so(monkeypatch, capsys):
+    from types import SimpleNamespace
+
+    def entry(distribution):
+        dist = SimpleNamespace(name=distribution, version="1.0")
+        return SimpleNamespace(name="random", value="hcp_baselines.reference:RandomActions", dist=dist)
+
+    monkeypatch.setattr(registry, "entry_points", lambda group: [entry("hcp-baselines"), entry("a-fork")])
+    with pytest.raises(ValueError, match="'random' is registered twice: by hcp-baselines .* and by a-fork"):
+        registrations()
+    assert main(["algos", "list"]) == 2
+    assert "registered twice" in capsys.readouterr().err
+
+
 def test_an_entry_that_is_not_an_algorithm_or_misnamed_is_refused(monkeypatch):
     monkeypatch.setattr(
         registry,

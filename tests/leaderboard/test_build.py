@@ -37,6 +37,8 @@ def _fake_run(root, name, seed, scores, config=None, algorithm="hcp-e", pool="te
     ]
     evaluation = {
         "algorithm": algorithm,
+        "episodes": 100,
+        "steps": 19_000 + 1_000 * seed,  # episodes end early at success
         "training_seconds": 60.0 * (seed + 1),
         "finished_at": f"2026-12-1{seed}T00:00:00+00:00",
         "results": [{"pool": pool, "metric": "success", "trials": trials}],
@@ -62,6 +64,8 @@ def test_a_row_pools_the_seeds_trials_and_gives_the_iqm_with_its_interval(tmp_pa
     assert min(seed_means) - 1e-6 <= row["iqm_low"] <= row["iqm"] <= row["iqm_high"] <= max(seed_means) + 1e-6
     assert row["wall_seconds"] == pytest.approx(150.0) and row["date"] == "2026-12-13T00:00:00+00:00"
     assert row["command"].endswith("--episodes 100 --seed N (N in 0 1 2 3)")
+    assert (row["budget_episodes"], row["budget_steps"]) == (100, None)
+    assert (row["trained_episodes"], row["trained_steps"]) == (100, 20_500)  # both counted, the seeds' mean
     assert set(row) == set(COLUMNS)
 
 
@@ -93,6 +97,16 @@ def test_builders_at_once_never_corrupt_a_board_and_keep_each_others_rows(tmp_pa
         rows = list(csv.DictReader(stream))
     assert sorted(row["algorithm"] for row in rows) == ["ddpg-her", "hcp-e"]
     assert not list(out.glob("*.tmp"))
+
+
+@pytest.mark.parametrize("broken", ["run.json", "evaluation.json"])
+def test_a_broken_run_file_is_named_in_one_line_and_no_board_is_written(broken, tmp_path, capsys):
+    directory = _fake_run(tmp_path / "runs", "hcp-e-reacher-E-seed0", 0, [0.5])
+    (directory / broken).write_text('{"algorithm": "hcp-e", ')  # cut off mid-write by another tool
+    assert main(["leaderboard", "build", "--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "boards")]) == 2
+    error = capsys.readouterr().err
+    assert f"{directory / broken} is not readable JSON" in error and "Traceback" not in error
+    assert not list(tmp_path.glob("boards/*.csv"))
 
 
 def test_export_writes_csv_or_markdown_and_names_a_missing_board(tmp_path, capsys):

@@ -118,11 +118,15 @@ def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
 
 
 def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
+    """Beside the two trials, a run that cannot work (DDPG+HER needs a goal env; the hopper is
+    none) fails on every try: it is reported as failed, and the others are gathered."""
     pytest.importorskip("ray")
     runs, boards = tmp_path / "runs", tmp_path / "boards"
     requests = sweep_requests(["zero-action"], ["hopper"], [0, 1], budget=Budget(steps=1), out=runs)
+    requests += sweep_requests(["ddpg-her"], ["hopper"], [0], budget=Budget(steps=1), out=runs)
     outcomes = sweep_module.sweep(requests, backend="ray", workers=2, boards=boards, report=lambda line: None)
-    assert [outcome["status"] for outcome in outcomes] == ["finished", "finished"]
+    assert [outcome["status"] for outcome in outcomes] == ["finished", "finished", "failed"]
+    assert "cannot train on hopper" in outcomes[2]["error"]
     (row,) = _rows(boards / "hopper.csv")
     assert row["algorithm"] == "zero-action" and row["seeds"] == "2"
 

@@ -42,11 +42,55 @@ def test_run_refuses_to_overwrite_a_run(tmp_path, capsys):
         (["--algo", "random", "--split", "reacher-E", "--task", "hopper"], "not 'hopper'"),
         (["--algo", "random", "--split", "reacher-Q"], "unknown split"),
         (["--algo", "random", "--split", "reacher-E", "--episodes", "-1"], "count >= 0"),
+        (["--algo", "hcp-e", "--split", "reacher-E", "--preset", "paper"], "give --episodes or --steps"),
+        (["--algo", "oracle", "--split", "hopper"], "oracle acts on manipulator tasks"),
     ],
 )
 def test_run_reports_bad_input_in_one_line(argv, message, tmp_path, capsys):
     assert main(["run", *argv, "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "algorithm, split, preset, budget",
+    [
+        ("hcp-e", "reacher-E", "smoke", {"episodes": 10}),
+        ("hcp-e", "reacher-E", "cpu", {"episodes": 4_000}),
+        ("ddpg-her", "peg-random-I", "cpu", {"episodes": 4_000}),
+        ("ppo", "hopper", "cpu", {"steps": 1_000_000}),
+        ("oracle", "reacher-E", "cpu", {"episodes": 0}),  # nothing to train
+        ("hcp-e", "reacher-E", "paper", None),  # the paper states none
+    ],
+)
+def test_each_preset_trains_for_its_own_budget_unless_one_is_given(algorithm, split, preset, budget):
+    from hcp_bench.algorithms import Budget
+    from hcp_bench.runner import RunRequest, plan_run
+
+    request = RunRequest(algorithm=algorithm, split=split, preset=preset)
+    if budget is None:
+        with pytest.raises(ValueError, match="no training budget"):
+            plan_run(request)
+    else:
+        assert plan_run(request).request.budget == Budget(**budget)
+    given = RunRequest(algorithm=algorithm, split=split, preset=preset, budget=Budget(steps=7))
+    assert plan_run(given).request.budget == Budget(steps=7)
+
+
+def test_a_library_error_while_a_run_resumes_keeps_its_traceback(tmp_path, monkeypatch):
+    """Only the run directory's own faults are the user's: a ValueError raised by the training
+    after the directory was read is a bug, and is not turned into one line."""
+    from hcp_bench.runner import train
+
+    assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()
+
+    def broken(*args, **kwargs):
+        raise ValueError("a bug in the library")
+
+    monkeypatch.setattr(train, "_continue", broken)
+    with pytest.raises(ValueError, match="a bug in the library"):
+        main(["run", "--resume", str(directory)])
 
 
 def test_a_split_with_several_tasks_takes_the_one_named():

@@ -130,7 +130,9 @@ class Ppo(Algorithm):
     def _actor_pool(self) -> ActorPool:
         if self._actors is None:
             seed = int(self.rng.integers(2**31))
-            self._actors = ActorPool(self.env_factory, self.config.actors, self.config.workers, seed)
+            self._actors = ActorPool(
+                self.env_factory, self.config.actors, self.config.workers, seed, threads=self.config.torch_threads
+            )
         return self._actors
 
     def close(self) -> None:

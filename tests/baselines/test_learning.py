@@ -1,4 +1,4 @@
-"""The learning targets of issue 11, at their budgets (slow: about an hour each on one core).
+"""The learning targets of issue 11, at their budgets (slow: about an hour a seed on one core).
 
     python -m pytest -m slow tests/baselines/test_learning.py
 
@@ -29,9 +29,14 @@ def _reaches(name: str, task: str, target: float, budget: int, every: int, seed:
 
 
 @pytest.mark.slow
-def test_ddpg_her_reaches_80_percent_of_the_calibration_goals_within_3000_episodes():
-    scores = _reaches("ddpg-her", "reacher", target=0.8, budget=3000, every=100)
-    assert max(scores) >= 0.8, scores
+def test_ddpg_her_reaches_80_percent_of_the_calibration_goals_within_3000_episodes_on_2_of_3_seeds():
+    """Seeds 0, 1 and 2 in turn, until two have reached the target or two have not."""
+    reached = {}
+    for seed in (0, 1, 2):
+        reached[seed] = max(_reaches("ddpg-her", "reacher", target=0.8, budget=3000, every=100, seed=seed))
+        if sum(score >= 0.8 for score in reached.values()) == 2 or sum(s < 0.8 for s in reached.values()) == 2:
+            break
+    assert sum(score >= 0.8 for score in reached.values()) >= 2, reached
 
 
 @pytest.mark.slow

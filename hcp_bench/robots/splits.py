@@ -29,7 +29,6 @@ from hcp_bench.robots.spec import RobotSpec
 
 SPLITS_DIR = DATA_DIR / "splits"
 SPLIT_VERSION = 1
-TASKS = ("reacher", "peg-fixed", "peg-random", "hopper")
 
 
 @dataclass(frozen=True)

@@ -132,13 +132,19 @@ def sweep(
     report: Callable[[str], None] = print,
 ) -> list[dict[str, Any]]:
     """Runs every request on `backend`; each run's outcome, in the requests' order (a run that
-    failed after its retries has the status `failed` and its error)."""
-    check_backend(backend, workers)
-    run = _run_on_ray if backend == "ray" else _run_locally
-    outcomes = run(list(requests), workers=workers, address=address, retries=retries, report=report)
-    if boards is not None and requests:
-        from hcp_bench.leaderboard import build
+    failed after its retries has the status `failed` and its error). The boards are built
+    again as each run finishes, so a sweep stopped halfway keeps the rows of its finished runs."""
+    from hcp_bench.leaderboard import build
 
+    check_backend(backend, workers)
+
+    def gathered(outcome: dict[str, Any]) -> None:
+        if boards is not None and outcome["status"] == "finished":
+            build(Path(requests[0].out), Path(boards))
+
+    run = _run_on_ray if backend == "ray" else _run_locally
+    outcomes = run(list(requests), workers=workers, address=address, retries=retries, report=report, done=gathered)
+    if boards is not None and requests:
         for task, path in sorted(build(Path(requests[0].out), Path(boards)).items()):
             report(f"leaderboard {task}: {path}")
     return outcomes
@@ -158,7 +164,7 @@ def check_backend(backend: str, workers: int) -> None:
             raise ValueError("--backend ray needs Ray: pip install 'hcp-bench[ray]'") from None
 
 
-def _run_locally(requests, *, workers, address, retries, report) -> list[dict[str, Any]]:
+def _run_locally(requests, *, workers, address, retries, report, done) -> list[dict[str, Any]]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
@@ -170,6 +176,7 @@ def _run_locally(requests, *, workers, address, retries, report) -> list[dict[st
         outcomes = []
         for request, future in zip(requests, futures):
             outcome = future.result()
+            done(outcome)
             report(f"{request.directory}: {outcome['status']}")
             outcomes.append(outcome)
     return outcomes
@@ -193,7 +200,7 @@ def exit_with_parent(parent: int, period: float = 1.0) -> None:
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
-def _run_on_ray(requests, *, workers, address, retries, report) -> list[dict[str, Any]]:
+def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[dict[str, Any]]:
     import ray
 
     started_here = not ray.is_initialized()
@@ -213,6 +220,7 @@ def _run_on_ray(requests, *, workers, address, retries, report) -> list[dict[str
             except ray.exceptions.RayError as error:  # failed after its retries; the other runs go on
                 cause = getattr(error, "cause", None) or error
                 outcome = {"directory": str(request.directory), "status": "failed", "error": f"{cause}"}
+            done(outcome)
             report(f"{request.directory}: {outcome['status']}")
             outcomes.append(outcome)
         return outcomes

@@ -86,6 +86,20 @@ def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_boa
     assert capsys.readouterr().out.count("done before") == 4
 
 
+def test_a_sweep_stopped_after_its_first_run_keeps_that_runs_row(tmp_path):
+    runs, boards = tmp_path / "runs", tmp_path / "boards"
+    requests = sweep_requests(["zero-action"], ["hopper"], [0, 1], budget=Budget(steps=1), out=runs)
+
+    def stopping(line):
+        if line.endswith(": finished"):
+            raise KeyboardInterrupt  # Ctrl-C as the first run's outcome comes in
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep_module.sweep(requests, backend="local", workers=1, boards=boards, report=stopping)
+    (row,) = _rows(boards / "hopper.csv")
+    assert row["seed_list"] == "0"  # the second run finished too, but the sweep was stopped first
+
+
 def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
     from hcp_bench.runner import train
 

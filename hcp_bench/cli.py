@@ -117,9 +117,9 @@ def _algos_list(args: argparse.Namespace) -> None:
 
 
 def _run(args: argparse.Namespace) -> None:
-    from hcp_bench.algorithms import Budget
+    from hcp_bench.algorithms import Budget, get_algorithm
     from hcp_bench.runner import RunRequest, plan_run, run_training
-    from hcp_bench.runner.train import PROTOCOLS, CannotRun, continue_run, reopen
+    from hcp_bench.runner.train import PROTOCOLS, CannotRun, continue_run, default_budget, reopen, split_task
 
     if args.resume is not None:
         with reading_user_input():  # a missing or broken run directory
@@ -134,9 +134,11 @@ def _run(args: argparse.Namespace) -> None:
     with reading_user_input():  # an unknown algorithm, split, task or preset; a bad budget
         budget = Budget(episodes=args.episodes) if args.episodes is not None else None
         budget = Budget(steps=args.steps) if args.steps is not None else budget
+        if budget is None:  # the preset's, whose unit --eval-every counts in (steps on the hopper)
+            budget = default_budget(get_algorithm(args.algo), args.preset, split_task(args.split, args.task))
         if any(v is not None and v < 1 for v in (args.eval_every, args.val_robots)):
             raise ValueError("--eval-every and --val-robots must be at least 1")
-        unit = "every_steps" if args.steps is not None else "every_episodes"
+        unit = "every_steps" if budget.steps is not None else "every_episodes"
         zero_shot = _pool_list(args.zero_shot) or None
         protocol = PROTOCOLS[args.preset].with_changes(
             **{unit: args.eval_every, "val_robots": args.val_robots, "zero_shot_pools": zero_shot}
@@ -151,7 +153,7 @@ def _run(args: argparse.Namespace) -> None:
             task=args.task,
             device=args.device,
             overrides=tuple(args.set),
-            **({"budget": budget} if budget is not None else {}),
+            budget=budget,
         )
         plan = plan_run(request)
     try:
@@ -221,7 +223,7 @@ def _eval(args: argparse.Namespace) -> None:
             algorithm = algorithm_class(algorithm_class.preset("paper"), factory, seed=args.seed)
         pools = args.pool.split(",") if args.pool else list(pools_to_test(split))
         for pool in pools:
-            check_evaluation(split, pool, args.trials, args.robots)
+            check_evaluation(split, pool, args.trials, args.robots, args.hopper_steps)
     results = []  # what fails from here on is not the user's
     for pool in pools:
         with _episode_progress(pool, args.trials * args.robots, quiet=args.json or args.quiet) as progress:
@@ -320,6 +322,7 @@ def _plot(args: argparse.Namespace) -> None:
 
 def _sweep(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
+    from hcp_bench.files import BrokenFile
     from hcp_bench.runner.sweep import check_backend, parse_seeds, sweep, sweep_requests
 
     with reading_user_input():  # unknown names, a bad seed range or budget, Ray missing
@@ -338,14 +341,15 @@ def _sweep(args: argparse.Namespace) -> None:
         )
         check_backend(args.backend, args.workers)
     print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
-    outcomes = sweep(  # what fails from here on is not the user's (a failed run is an outcome)
-        requests,
-        backend=args.backend,
-        workers=args.workers,
-        address=args.address,
-        retries=args.retries,
-        boards=Path(args.boards),
-    )
+    with reading_user_input((BrokenFile,)):  # a broken run file under --out; else not the user's
+        outcomes = sweep(  # a failed run is an outcome
+            requests,
+            backend=args.backend,
+            workers=args.workers,
+            address=args.address,
+            retries=args.retries,
+            boards=Path(args.boards),
+        )
     failed = [outcome for outcome in outcomes if outcome["status"] == "failed"]
     if failed:
         raise UserError(

@@ -94,7 +94,8 @@ class Algorithm(ABC):
     families: ClassVar[tuple[str, ...]] = ("manipulator", "hopper")
     """The robot families whose tasks it can act on (`hcp_bench.envs.tasks`: the manipulator
     tasks, reacher and peg insertion, and the hopper); a run or evaluation on another is refused
-    before anything starts."""
+    while its input is checked. An algorithm may also refuse an env when it is built (DDPG+HER
+    needs a goal env), which `hcp-bench run` reports before it writes anything."""
     learns: ClassVar[bool] = True
     """False for the reference rows (oracle, zero-action, random): evaluated without training."""
     repeatable: ClassVar[bool] = False

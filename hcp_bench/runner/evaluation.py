@@ -115,13 +115,15 @@ def pools_to_test(split: str) -> tuple[str, ...]:
     return tuple(pool for pool in load_split(split).pools if pool.startswith("test"))
 
 
-def check_evaluation(split: str, pool: str, trials: int, robots: int) -> None:
+def check_evaluation(split: str, pool: str, trials: int, robots: int, hopper_steps: int = HOPPER_TEST_STEPS) -> None:
     """The ValueError `evaluate_pool` raises for these arguments (an unknown split or pool, a
     count below 1), before anything runs."""
     if pool not in load_split(split).pools:
         raise ValueError(f"split {split!r} has pools {list(load_split(split).pools)}, not {pool!r}")
-    if trials < 1 or robots < 1:
-        raise ValueError(f"trials and robots must be at least 1, got {trials} and {robots}")
+    if min(trials, robots, hopper_steps) < 1:
+        raise ValueError(
+            f"trials, robots and hopper steps must be at least 1, got {trials}, {robots} and {hopper_steps}"
+        )
 
 
 def evaluate_pool(
@@ -140,7 +142,7 @@ def evaluate_pool(
 
     `progress(done, total)` is called after each episode.
     """
-    check_evaluation(split, pool, trials, robots)
+    check_evaluation(split, pool, trials, robots, hopper_steps)
     blocks = trial_robots(split, pool, trials, robots)
     env = evaluation_env(type(algorithm), split, pool, task, hopper_steps)
     hopper = get_task(task).family == "hopper"

@@ -134,13 +134,17 @@ def sweep(
     """Runs every request on `backend`; each run's outcome, in the requests' order (a run that
     failed after its retries has the status `failed` and its error). The boards are built
     again as each run finishes, so a sweep stopped halfway keeps the rows of its finished runs."""
+    from hcp_bench.files import BrokenFile
     from hcp_bench.leaderboard import build
 
     check_backend(backend, workers)
 
     def gathered(outcome: dict[str, Any]) -> None:
         if boards is not None and outcome["status"] == "finished":
-            build(Path(requests[0].out), Path(boards))
+            try:
+                build(Path(requests[0].out), Path(boards))
+            except BrokenFile as error:  # another run's file: the runs go on; the last build raises it
+                report(f"leaderboards not built: {error}")
 
     run = _run_on_ray if backend == "ray" else _run_locally
     outcomes = run(list(requests), workers=workers, address=address, retries=retries, report=report, done=gathered)
@@ -166,19 +170,19 @@ def check_backend(backend: str, workers: int) -> None:
 
 def _run_locally(requests, *, workers, address, retries, report, done) -> list[dict[str, Any]]:
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=exit_with_parent, initargs=(os.getpid(),)
     ) as pool:
-        futures = [pool.submit(run_or_resume, request, retries) for request in requests]
-        outcomes = []
-        for request, future in zip(requests, futures):
-            outcome = future.result()
-            done(outcome)
-            report(f"{request.directory}: {outcome['status']}")
-            outcomes.append(outcome)
+        futures = {pool.submit(run_or_resume, request, retries): index for index, request in enumerate(requests)}
+        outcomes: list[dict[str, Any]] = [{} for _ in requests]
+        for future in as_completed(futures):  # as each finishes
+            index = futures[future]
+            outcomes[index] = future.result()
+            done(outcomes[index])
+            report(f"{requests[index].directory}: {outcomes[index]['status']}")
     return outcomes
 
 
@@ -212,17 +216,20 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:
         task = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_run)
-        references = [task.remote(request) for request in requests]
-        outcomes = []
-        for request, reference in zip(requests, references):
+        pending = {task.remote(request): index for index, request in enumerate(requests)}
+        outcomes: list[dict[str, Any]] = [{} for _ in requests]
+        while pending:  # as each finishes
+            (reference,), _ = ray.wait(list(pending), num_returns=1)
+            index = pending.pop(reference)
             try:
                 outcome = ray.get(reference)
             except ray.exceptions.RayError as error:  # failed after its retries; the other runs go on
                 cause = getattr(error, "cause", None) or error
-                outcome = {"directory": str(request.directory), "status": "failed", "error": f"{cause}"}
+                error_text = f"{type(cause).__name__}: {cause}"
+                outcome = {"directory": str(requests[index].directory), "status": "failed", "error": error_text}
+            outcomes[index] = outcome
             done(outcome)
-            report(f"{request.directory}: {outcome['status']}")
-            outcomes.append(outcome)
+            report(f"{requests[index].directory}: {outcome['status']}")
         return outcomes
     finally:
         if started_here:

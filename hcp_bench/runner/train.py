@@ -55,6 +55,11 @@ algorithms.md: `hcp-e` on reacher-E reached 96 % validation success at 3,000 epi
 1 M steps is issue 11's budget). `paper`: none; the paper gives no training length and the
 authors' code trains until it is stopped, so a `paper` run names its budget."""
 
+REFERENCE_BUDGET = Budget(episodes=10)
+"""The budget an algorithm that does not learn (`oracle`, `zero-action`, `random`) records: it
+trains nothing (its leaderboard rows say `trained_episodes` 0). It is the default every run had
+before presets had budgets, so that reference rows keep one leaderboard key across commits."""
+
 
 class CannotRun(ValueError):
     """The algorithm cannot be built on the task's env (raised before anything is written)."""
@@ -133,8 +138,7 @@ class RunRequest:
     split: str
     preset: str = "smoke"
     budget: Budget | None = None
-    """None: the preset's budget for the task (`PRESET_BUDGETS`); none for an algorithm that
-    does not learn (`oracle`, `zero-action`, `random`)."""
+    """None: `default_budget` (the preset's budget for the task, `PRESET_BUDGETS`)."""
     seed: int = 0
     out: Path = Path("runs")
     task: str | None = None
@@ -211,9 +215,14 @@ def plan_run(request: RunRequest) -> RunPlan:
     task = split_task(request.split, request.task)
     check_family(algorithm_class, task)
     if request.budget is None:
-        budget = preset_budget(request.preset, task) if algorithm_class.learns else Budget(episodes=0)
-        request = dataclasses.replace(request, budget=budget)
+        request = dataclasses.replace(request, budget=default_budget(algorithm_class, request.preset, task))
     return RunPlan(request, algorithm_class, config, task)
+
+
+def default_budget(algorithm_class: type[Algorithm], preset: str, task: str) -> Budget:
+    """What a run trains for without --episodes or --steps: the preset's budget on the task, or
+    REFERENCE_BUDGET for an algorithm that does not learn."""
+    return preset_budget(preset, task) if algorithm_class.learns else REFERENCE_BUDGET
 
 
 def check_family(algorithm_class: type[Algorithm], task: str) -> None:

@@ -97,6 +97,7 @@ def test_eval_tests_a_trained_run_and_prints_json(tmp_path, capsys):
         (["eval", "--algo", "oracle"], "give --run DIR, or --algo and --split"),
         (["eval", "--algo", "oracle", "--split", "hopper"], "oracle acts on manipulator tasks; hopper is"),
         (["eval", "--algo", "zero-action", "--split", "reacher-E", "--pool", "test:E,test:Q"], "not 'test:Q'"),
+        (["eval", "--algo", "zero-action", "--split", "hopper", "--hopper-steps", "0"], "hopper steps must be"),
     ],
 )
 def test_eval_reports_bad_input_in_one_line(argv, message, capsys):

@@ -58,7 +58,7 @@ def test_run_reports_bad_input_in_one_line(argv, message, tmp_path, capsys):
         ("hcp-e", "reacher-E", "cpu", {"episodes": 4_000}),
         ("ddpg-her", "peg-random-I", "cpu", {"episodes": 4_000}),
         ("ppo", "hopper", "cpu", {"steps": 1_000_000}),
-        ("oracle", "reacher-E", "cpu", {"episodes": 0}),  # nothing to train
+        ("oracle", "reacher-E", "cpu", {"episodes": 10}),  # nothing to train: REFERENCE_BUDGET
         ("hcp-e", "reacher-E", "paper", None),  # the paper states none
     ],
 )
@@ -91,6 +91,21 @@ def test_a_library_error_while_a_run_resumes_keeps_its_traceback(tmp_path, monke
     monkeypatch.setattr(train, "_continue", broken)
     with pytest.raises(ValueError, match="a bug in the library"):
         main(["run", "--resume", str(directory)])
+
+
+def test_eval_every_counts_in_the_unit_of_the_presets_budget(tmp_path, monkeypatch):
+    """On the hopper `cpu` trains for steps, so --eval-every counts steps there."""
+    planned = []
+
+    def planning_only(request):
+        planned.append(request)
+        raise ValueError("planned")  # stops the command before it trains
+
+    monkeypatch.setattr("hcp_bench.runner.plan_run", planning_only)
+    argv = ["run", "--algo", "ppo", "--split", "hopper", "--preset", "cpu", "--eval-every", "4096"]
+    assert main([*argv, "--out", str(tmp_path)]) == 2
+    (request,) = planned
+    assert request.budget.steps == 1_000_000 and request.sizes.every_steps == 4096
 
 
 def test_a_split_with_several_tasks_takes_the_one_named():

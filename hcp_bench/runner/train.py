@@ -151,7 +151,12 @@ class RunRequest:
 
     @property
     def directory(self) -> Path:
-        return Path(self.out) / f"{self.algorithm}-{self.split}-seed{self.seed}"
+        """`OUT/ALGO-SPLIT-seedN`, or `OUT/ALGO-SPLIT-TASK-seedN` on a split with several tasks
+        (`dynamics-only`, `novel`), whose tasks would otherwise share one directory."""
+        name = f"{self.algorithm}-{self.split}"
+        if self.task is not None and len(load_split(self.split).tasks) > 1:
+            name += f"-{self.task}"
+        return Path(self.out) / f"{name}-seed{self.seed}"
 
     @property
     def sizes(self) -> Protocol:

@@ -108,6 +108,17 @@ def test_eval_every_counts_in_the_unit_of_the_presets_budget(tmp_path, monkeypat
     assert request.budget.steps == 1_000_000 and request.sizes.every_steps == 4096
 
 
+def test_the_tasks_of_a_split_with_several_have_directories_of_their_own(tmp_path):
+    from hcp_bench.runner import RunRequest
+
+    def directory(split, task):
+        return RunRequest(algorithm="oracle", split=split, task=task, out=tmp_path).directory.name
+
+    assert directory("novel", "reacher") == "oracle-novel-reacher-seed0"
+    assert directory("novel", "peg-fixed") == "oracle-novel-peg-fixed-seed0"  # not the reacher's, done before
+    assert directory("reacher-E", "reacher") == directory("reacher-E", None) == "oracle-reacher-E-seed0"
+
+
 def test_a_split_with_several_tasks_takes_the_one_named():
     assert split_task("novel", "peg-fixed") == "peg-fixed"
     assert split_task("hopper", None) == "hopper"

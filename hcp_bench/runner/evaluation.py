@@ -86,10 +86,14 @@ class PoolResult:
         return cls(data["split"], data["pool"], data["task"], data["metric"], int(data["seed"]), trials)
 
 
-def trial_robots(split: str, pool: str, trials: int, robots: int) -> list[tuple[str, ...]]:
-    """The robot ids of each trial: consecutive blocks of the pool's frozen order."""
+def _check_counts(trials: int, robots: int) -> None:
     if trials < 1 or robots < 1:
         raise ValueError(f"trials and robots must be at least 1, got {trials} and {robots}")
+
+
+def trial_robots(split: str, pool: str, trials: int, robots: int) -> list[tuple[str, ...]]:
+    """The robot ids of each trial: consecutive blocks of the pool's frozen order."""
+    _check_counts(trials, robots)
     ids = [spec.robot_id for spec in load_split(split).robots(pool)]
     return [tuple(ids[(k * robots + j) % len(ids)] for j in range(robots)) for k in range(trials)]
 
@@ -120,10 +124,9 @@ def check_evaluation(split: str, pool: str, trials: int, robots: int, hopper_ste
     count below 1), before anything runs."""
     if pool not in load_split(split).pools:
         raise ValueError(f"split {split!r} has pools {list(load_split(split).pools)}, not {pool!r}")
-    if min(trials, robots, hopper_steps) < 1:
-        raise ValueError(
-            f"trials, robots and hopper steps must be at least 1, got {trials}, {robots} and {hopper_steps}"
-        )
+    _check_counts(trials, robots)
+    if hopper_steps < 1:
+        raise ValueError(f"hopper steps must be at least 1, got {hopper_steps}")
 
 
 def evaluate_pool(

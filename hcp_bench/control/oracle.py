@@ -45,7 +45,10 @@ import numpy as np
 
 from hcp_bench.envs.goal_env import GoalEnv
 
-POSITION_GAIN = 300.0  # 1/s^2 per joint: 17 rad/s of bandwidth, well inside the 50 Hz control rate
+# 1/s^2 per joint: 17 rad/s of bandwidth, a continuous-time gain. The torque is held for one
+# control period (`env.physics.control_period`), so it needs a rate well above 17 rad/s: at the
+# default 50 Hz one period is 0.35 rad of it; below about 10 Hz it would no longer be stable.
+POSITION_GAIN = 300.0
 VELOCITY_GAIN = 2.0 * np.sqrt(POSITION_GAIN)
 FRICTION_WIDTH = 0.002  # rad of joint error over which the friction feed-forward turns on
 TRANSIT_HEIGHT = 0.06  # m above the table top, at least, for moving across it

@@ -42,7 +42,9 @@ from hcp_bench.runner.train import (
     info_of,
     pool_file_name,
     read_progress,
+    recorded_count,
     resolve_device,
+    save_checkpoint,
     test_pools_named,
     train_chunk,
     training_env_factory,
@@ -220,7 +222,8 @@ def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, sch
         value = counted(algorithm, name)
         return value - start[name] if value is not None else fallback
 
-    rows = [row for row in read_progress(directory) if int(row[unit]) <= since_start(unit, budget)]
+    limit = since_start(unit, recorded_count(directory).get(unit, budget))  # the checkpoint's count
+    rows = [row for row in read_progress(directory) if int(row[unit]) <= limit]
     done = int(rows[-1][unit]) if rows else 0
     started = time.perf_counter() - (float(rows[-1]["wall_seconds"]) if rows else 0.0)
     if rows and done >= budget:
@@ -241,7 +244,7 @@ def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, sch
             }
         )
         write_progress(directory, rows, FIELDS)
-        algorithm.save(directory / "checkpoint.pt")  # after the row, as in `hcp-bench run`
+        save_checkpoint(algorithm, directory, unit, done)  # after the row, as in `hcp-bench run`
         value = f"{100 * result.mean:.1f} %" if result.metric == "success" else f"{result.mean:.1f}"
         report(f"{arm}: {unit} {done}/{budget}  {result.pool} {result.metric} {value}")
 

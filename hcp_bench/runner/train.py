@@ -16,7 +16,10 @@ The run directory (`OUT/ALGO-SPLIT-seedN/`) holds:
 
 Every file is written atomically. `resume(directory)` continues from the checkpoint. Each row
 is written before the checkpoint it describes, so a run killed between the two writes leaves
-a row ahead of the checkpoint; resume drops it and writes it again, and no row is lost.
+a row ahead of the checkpoint; resume drops it and writes it again, and no row is lost. Resume
+tells how far the checkpoint is from the algorithm's own `episodes`/`steps` counters; for a
+plug-in without them, `checkpoint-count.json` records the count of each checkpoint with its
+SHA-256 (a checkpoint newer than that record is the last row's).
 """
 
 from __future__ import annotations
@@ -307,9 +310,45 @@ def reopen(directory: str | Path) -> Reopened:
         algorithm = plan.algorithm_class(
             plan.config, factory, seed=plan.request.seed, device=resolve_device(plan.request.device)
         )
-    counts = _counts(algorithm)
+    counts = _counts(algorithm) or recorded_count(directory)
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
     return Reopened(algorithm, plan, directory, rows)
+
+
+CHECKPOINT_COUNT = "checkpoint-count.json"
+"""The count of `checkpoint.pt` (and its SHA-256), for an algorithm that does not keep its own."""
+
+
+def save_checkpoint(algorithm: Algorithm, directory: Path, unit: str, done: int) -> None:
+    """Saves `checkpoint.pt`, after the row of `done` (a kill between leaves a row resume
+    drops); for an algorithm without its own count, records `done` beside it."""
+    path = directory / "checkpoint.pt"
+    algorithm.save(path)
+    if counted(algorithm, unit) is None:
+        write_json(directory / CHECKPOINT_COUNT, {unit: done, "checkpoint_sha256": _file_sha256(path)})
+
+
+def recorded_count(directory: Path) -> dict[str, int]:
+    """The count `save_checkpoint` recorded for the checkpoint in `directory`; empty where there
+    is none, or where the checkpoint is newer than the record (a kill between the two writes:
+    the checkpoint then holds the last row's count)."""
+    path = directory / CHECKPOINT_COUNT
+    if not path.is_file() or not (directory / "checkpoint.pt").is_file():
+        return {}
+    record = read_json(path)
+    if record.get("checkpoint_sha256") != _file_sha256(directory / "checkpoint.pt"):
+        return {}
+    return {unit: int(record[unit]) for unit in ("episodes", "steps") if unit in record}
+
+
+def _file_sha256(path: Path) -> str:
+    import hashlib
+
+    digest = hashlib.sha256()
+    with path.open("rb") as stream:
+        for block in iter(lambda: stream.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool = False) -> Path:
@@ -384,7 +423,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             }
         )
         write_progress(directory, rows, sizes.progress_fields())
-        algorithm.save(directory / "checkpoint.pt")  # after its row: a kill between leaves a row resume drops
+        save_checkpoint(algorithm, directory, unit, done)
         left = wall / max(done, 1) * (target - done)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
         report(
@@ -392,7 +431,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             f"{wall / 60:.1f} min, about {left / 60:.1f} min left"
         )
     progress_bar.close()
-    algorithm.save(directory / "checkpoint.pt")
+    save_checkpoint(algorithm, directory, unit, done)
     tests = [tested(algorithm, request, plan.task, pool, report, directory) for pool in pools_to_test(request.split)]
     results = [result for result, _ in tests]
     training_seconds = float(rows[-1]["wall_seconds"]) if rows else 0.0

@@ -1,5 +1,6 @@
 """The oracle proves the tasks solvable: success rates on held-out robots."""
 
+import json
 from dataclasses import replace
 
 import gymnasium
@@ -7,14 +8,24 @@ import numpy as np
 import pytest
 
 import hcp_bench  # noqa: F401
+from hcp_bench.cli import main
 from hcp_bench.control import OracleController
-from hcp_bench.control.evaluate import oracle_success
 from hcp_bench.control.oracle import ALIGNED, TRANSIT_REACHED
 from tests.conftest import nominal_spec
 
 
-def test_oracle_reaches_on_type_i_robots():
-    assert oracle_success("reacher", "I", robots=10) >= 0.9
+def oracle_success(task: str, robots: int, capsys) -> float:
+    """The oracle's success on the first `robots` type-I test robots, one episode each (episode
+    k from reset seed k), as `hcp-bench eval` measures it."""
+    argv = ["eval", "--algo", "oracle", "--split", "novel", "--task", task, "--pool", "test:I"]
+    capsys.readouterr()
+    assert main([*argv, "--trials", "1", "--robots", str(robots), "--json"]) == 0
+    (result,) = json.loads(capsys.readouterr().out)["results"]
+    return result["mean"]
+
+
+def test_oracle_reaches_on_type_i_robots(capsys):
+    assert oracle_success("reacher", 10, capsys) >= 0.9
 
 
 def test_oracle_inserts_the_peg_with_the_nominal_arm():
@@ -35,9 +46,9 @@ def test_oracle_needs_a_manipulator_env():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task,threshold", [("reacher", 0.95), ("peg-fixed", 0.90)])
-def test_oracle_meets_the_issue_thresholds_on_type_i_test_robots(task, threshold):
+def test_oracle_meets_the_issue_thresholds_on_type_i_test_robots(task, threshold, capsys):
     """All 1000: hundreds of robots differ by up to 10 points, and the oracle was tuned on the first 400."""
-    assert oracle_success(task, "I", robots=1000) >= threshold
+    assert oracle_success(task, 1000, capsys) >= threshold
 
 
 def _peg_oracle(robot):

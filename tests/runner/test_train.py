@@ -268,6 +268,34 @@ def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, 
     assert "resuming" in capsys.readouterr().out
 
 
+def test_without_its_own_counts_a_run_resumes_from_the_count_recorded_with_its_checkpoint(tmp_path, monkeypatch):
+    """A plug-in that keeps no `episodes`/`steps` (as SB3's does not): `checkpoint-count.json`
+    says which row the checkpoint belongs to."""
+    from hcp_bench.runner import train
+    from hcp_bench.runner.train import CHECKPOINT_COUNT, PROTOCOLS, read_progress, write_progress
+
+    monkeypatch.setattr(train, "counted", lambda algorithm, unit: None)
+    assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    assert json.loads((directory / CHECKPOINT_COUNT).read_text())["episodes"] == 5
+    rows = read_progress(directory)
+    extra = {**rows[-1], "episodes": "10", "steps": "2000"}
+
+    def killed_after_the_row() -> None:
+        (directory / "evaluation.json").unlink()
+        write_progress(directory, [*rows, extra], PROTOCOLS["smoke"].progress_fields())
+
+    killed_after_the_row()  # before the checkpoint of episode 10
+    assert main(["run", "--resume", str(directory)]) == 0
+    assert [row["episodes"] for row in read_progress(directory)] == ["5"]
+
+    killed_after_the_row()  # after the checkpoint of episode 10, before its record
+    record = json.loads((directory / CHECKPOINT_COUNT).read_text())
+    (directory / CHECKPOINT_COUNT).write_text(json.dumps({**record, "checkpoint_sha256": "0" * 64}))
+    assert main(["run", "--resume", str(directory)]) == 0
+    assert [row["episodes"] for row in read_progress(directory)] == ["5", "10"]
+
+
 def test_without_a_bar_plain_lines_show_progress_between_validations(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr("hcp_bench.runner.train.PLAIN_PROGRESS_SECONDS", 0.0)  # a line after every episode
     argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "3", "--quiet", "--out", str(tmp_path)]

@@ -21,6 +21,21 @@ STALL_ITERATIONS = 30  # iterations without STALL_GAIN (m) of progress that end 
 STALL_GAIN = 1e-6
 AXIS_PROGRESS = 1e-3  # least gain in sin(tilt) per iteration that keeps the axis task going
 TILT_DAMPING = 0.02  # damped least squares for the axis task: where the free motion turns it little, it moves little
+TILT_DAMPING_3 = TILT_DAMPING * np.eye(3)
+
+try:  # numpy's own kernels for np.linalg.inv and .solve, without their per-call checks and error
+    # state (a third of the inverse kinematics' time; the same results, bit for bit). The damped
+    # matrices here are never singular, which is all that those checks catch.
+    from numpy.linalg import _umath_linalg
+
+    def _inverse(matrix: np.ndarray) -> np.ndarray:
+        return _umath_linalg.inv(matrix, signature="d->d")
+
+    def _solve(matrix: np.ndarray, vector: np.ndarray) -> np.ndarray:
+        return _umath_linalg.solve1(matrix, vector, signature="dd->d")
+
+except (ImportError, AttributeError):  # pragma: no cover - a numpy without them
+    _inverse, _solve = np.linalg.inv, np.linalg.solve
 
 
 class RobotModel:
@@ -38,6 +53,9 @@ class RobotModel:
         self.damping = np.asarray(spec.damping)
         self.joints = [self.model.getJointId(name) for name in spec.actuated_joints]
         self.friction = np.asarray(spec.friction)
+        self._identity = np.eye(self.dof)
+        self._ik_damping = [1e-4 * np.eye(rows) for rows in range(3 + self.dof + 1)]
+        """Damping of the position rows by their number (3, plus one per joint held above a floor)."""
 
     @property
     def dof(self) -> int:
@@ -61,6 +79,14 @@ class RobotModel:
         pinocchio.computeJointJacobians(self.model, self.data, q)
         pinocchio.updateFramePlacements(self.model, self.data)
         return pinocchio.getFrameJacobian(self.model, self.data, self.poi, WORLD_ALIGNED)
+
+    def _pose_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`poi_pose(q)` and `poi_jacobian(q)` from one kinematics pass (the Jacobians' pass
+        places the joints as forward kinematics does, to the last bit), joint placements left
+        in `data.oMi`."""
+        jacobian = self.poi_jacobian(q)
+        pose = self.data.oMf[self.poi]
+        return pose.translation.copy(), pose.rotation.copy(), jacobian
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         return pinocchio.computeGeneralizedGravity(self.model, self.data, q)
@@ -100,6 +126,7 @@ class RobotModel:
         attempt reaches `tolerance`.
         """
         weights = np.ones(self.dof) if weights is None else np.asarray(weights, dtype=float)
+        axis = None if axis is None else np.asarray(axis, dtype=float)
         starts = [np.zeros(self.dof) if initial is None else np.asarray(initial, dtype=float)]
         starts += [
             np.where(weights > 0, rng.uniform(0.5 * self.lower, 0.5 * self.upper), starts[0])
@@ -110,17 +137,16 @@ class RobotModel:
             q = np.clip(q, self.lower, self.upper)
             last_tilt, start_best, stale = np.inf, np.inf, 0
             for _ in range(iterations):
-                position, rotation = self.poi_pose(q)
+                position, rotation, jacobian = self._pose_and_jacobian(q)
                 error = target - position
-                jacobian = self.poi_jacobian(q)
                 rows = jacobian[:3]
                 if floor is not None:
                     for joint in self.joints[1:-2]:
                         height = self.data.oMi[joint].translation[2]
                         if height < floor:
                             lift = pinocchio.getJointJacobian(self.model, self.data, joint, WORLD_ALIGNED)[2]
-                            error = np.r_[error, floor - height]
-                            rows = np.vstack([rows, lift])
+                            error = np.concatenate((error, (floor - height,)))
+                            rows = np.concatenate((rows, lift[np.newaxis]))
                 tilt = _tilt(rotation[:, 2], axis, axis_tolerance) if axis is not None else np.zeros(3)
                 miss, lean = math.sqrt(error @ error), math.sqrt(tilt @ tilt)
                 score = miss + TILT_WEIGHT * lean
@@ -136,25 +162,23 @@ class RobotModel:
                 last_tilt, start_best = lean, min(start_best, score)
                 # the position (and the floor) first; the axis with what motion is left
                 weighted = rows * weights
-                gain = weighted.T @ np.linalg.inv(weighted @ rows.T + 1e-4 * np.eye(len(rows)))
+                gain = weighted.T @ _inverse(weighted @ rows.T + self._ik_damping[len(rows)])
                 step = gain @ error
                 if axis is not None:
-                    free = (np.eye(self.dof) - gain @ rows) * weights
+                    free = (self._identity - gain @ rows) * weights
                     turning = jacobian[3:]
                     step += (
-                        free
-                        @ turning.T
-                        @ np.linalg.solve(turning @ free @ turning.T + TILT_DAMPING * np.eye(3), tilt - turning @ step)
+                        free @ turning.T @ _solve(turning @ free @ turning.T + TILT_DAMPING_3, tilt - turning @ step)
                     )
                 # short steps follow the error down to a solution near the start
                 step *= min(1.0, MAX_STEP / (np.abs(step).max() + 1e-12))
-                q = np.clip(q + step, self.lower, self.upper)
+                q = np.minimum(np.maximum(q + step, self.lower), self.upper)  # np.clip, without its overhead
         return best if best_effort else None
 
 
 def _tilt(direction: np.ndarray, axis: np.ndarray, tolerance: float) -> np.ndarray:
     """Rotation (axis times sine) that turns `direction` to within `tolerance` rad of `axis`."""
-    (a, b, c), (x, y, z) = direction, axis
+    (a, b, c), (x, y, z) = direction.tolist(), axis.tolist()  # floats: numpy's scalars are slower
     turn = np.array([b * z - c * y, c * x - a * z, a * y - b * x])  # np.cross costs 10x more on 3-vectors
     sine = math.sqrt(turn @ turn)
     allowed = math.sin(tolerance)

@@ -7,7 +7,8 @@ checkpoint (`retries` times), not from scratch. When every run is done the leade
 built from `OUT`.
 
 Backends:
-- `local`: a pool of `workers` processes on this machine (spawned, one torch thread each);
+- `local`: a pool of `workers` processes on this machine (spawned, one torch thread each; a
+  worker that dies costs its run an attempt, and a new pool takes the runs left);
 - `ray`: each run is a Ray task (`num_cpus=1`, retried by Ray on failure) on the cluster at
   `address` (`ray start --head` on one machine, `ray start --address HEAD:6379` on the others),
   or on a local Ray instance when no address is given (its workers at normal priority: Ray's
@@ -169,21 +170,68 @@ def check_backend(backend: str, workers: int) -> None:
 
 
 def _run_locally(requests, *, workers, address, retries, report, done) -> list[dict[str, Any]]:
+    """Each request in a pool of spawned processes. A worker that dies (killed, out of memory)
+    breaks the pool: a new one takes the runs left, and each run that had started on the
+    broken pool counts it as a failed attempt (resumed from its checkpoint, `retries` times)."""
+    outcomes: list[dict[str, Any]] = [{} for _ in requests]
+    breaks = [0] * len(requests)
+    left = list(range(len(requests)))
+    while left:
+        left = _local_pool(requests, left, outcomes, breaks, workers, retries, report, done)
+    return outcomes
+
+
+def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, done) -> list[int]:
+    """Runs `indices` on one process pool; those to run again on a new one, if it broke."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
 
     context = multiprocessing.get_context("spawn")
+    started = context.SimpleQueue()  # the workers say which runs they begin
+    again, started_runs = [], set()
     with ProcessPoolExecutor(
-        max_workers=workers, mp_context=context, initializer=exit_with_parent, initargs=(os.getpid(),)
+        max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(), started)
     ) as pool:
-        futures = {pool.submit(run_or_resume, request, retries): index for index, request in enumerate(requests)}
-        outcomes: list[dict[str, Any]] = [{} for _ in requests]
+        futures = {pool.submit(_worker_run, index, requests[index], retries): index for index in indices}
         for future in as_completed(futures):  # as each finishes
             index = futures[future]
-            outcomes[index] = future.result()
-            done(outcomes[index])
-            report(f"{requests[index].directory}: {outcomes[index]['status']}")
-    return outcomes
+            try:
+                outcome = future.result()
+            except BrokenProcessPool:
+                while not started.empty():
+                    started_runs.add(started.get())
+                if index not in started_runs:
+                    again.append(index)  # never began: not an attempt
+                    continue
+                breaks[index] += 1
+                log = _Log(requests[index].directory / "sweep.log")
+                log(f"attempt failed: the worker process died (the process pool broke, {breaks[index]} time(s))")
+                if breaks[index] <= retries:
+                    again.append(index)
+                    continue
+                outcome = {"directory": str(requests[index].directory), "status": "failed", "error": "its worker died"}
+            outcomes[index] = outcome
+            done(outcome)
+            report(f"{requests[index].directory}: {outcome['status']}")
+    if again:
+        report(f"a worker process died: {len(again)} run(s) go on in a new process pool")
+    return sorted(again)
+
+
+_started_runs = None
+"""In a worker of the local pool: the queue it reports each run it begins to."""
+
+
+def _start_worker(parent: int, started) -> None:
+    global _started_runs
+    _started_runs = started
+    exit_with_parent(parent)
+
+
+def _worker_run(index: int, request: RunRequest, retries: int) -> dict[str, Any]:
+    _started_runs.put(index)
+    return run_or_resume(request, retries)
 
 
 def exit_with_parent(parent: int, period: float = 1.0) -> None:

@@ -3,6 +3,8 @@ checkpoint when it fails, on a local process pool or a local Ray instance, gathe
 leaderboards."""
 
 import csv
+import multiprocessing
+import os
 
 import pytest
 
@@ -129,6 +131,36 @@ def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
     assert calls == [0, 5]  # the second attempt resumed at the checkpoint, not from scratch
     assert "the machine went away" in (request.directory / "sweep.log").read_text()
     assert [row["episodes"] for row in _rows(request.directory / "progress.csv")] == ["5", "10"]
+
+
+def test_a_local_worker_that_dies_breaks_no_sweep(tmp_path):
+    """SIGKILL of a local worker mid-run (as the OOM killer would): its run goes on from its
+    checkpoint in a new process pool, and the run that had not begun runs there too."""
+    import signal
+    import threading
+    import time
+
+    runs = tmp_path / "runs"
+    requests = sweep_requests(["ddpg-her"], ["reacher-E"], [0, 1], budget=Budget(episodes=10), out=runs)
+    outcomes, lines = [], []
+    thread = threading.Thread(
+        target=lambda: outcomes.extend(
+            sweep_module.sweep(requests, backend="local", workers=1, boards=None, report=lines.append)
+        )
+    )
+    thread.start()
+    deadline = time.monotonic() + 300
+    while not (requests[0].directory / "checkpoint.pt").exists():  # the first row is written
+        assert time.monotonic() < deadline and thread.is_alive()
+        time.sleep(0.05)
+    (worker,) = multiprocessing.active_children()
+    os.kill(worker.pid, signal.SIGKILL)
+    thread.join(600)
+    assert [outcome["status"] for outcome in outcomes] == ["finished", "finished"]
+    assert "a worker process died: 2 run(s) go on in a new process pool" in lines
+    assert "the worker process died" in (requests[0].directory / "sweep.log").read_text()
+    assert [row["episodes"] for row in _rows(requests[0].directory / "progress.csv")] == ["5", "10"]
+    assert "died" not in (requests[1].directory / "sweep.log").read_text()
 
 
 def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):

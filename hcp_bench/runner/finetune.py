@@ -105,6 +105,8 @@ class FinetunePlan:
     """The source run's episodes and steps when fine-tuning began."""
     pretrained: Algorithm | None
     """The source run's policy on the new pool, if loaded while checking."""
+    arms: dict[str, Algorithm]
+    """The arms that had begun (`ARM/checkpoint.pt`), loaded while checking."""
 
 
 def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
@@ -134,7 +136,12 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
     if not (directory / "finetune.json").exists():  # loaded here to refuse before anything is written
         pretrained = _load_onto_pool(algorithm_class, checkpoint, factory, device)
     plan = _plan(directory, info, request, schedule, pretrained)
-    return FinetunePlan(request, info, algorithm_class, factory, device, schedule, plan["start"], pretrained)
+    arms = {  # a broken checkpoint of an arm is refused here too, as the user's
+        arm: _load_onto_pool(algorithm_class, directory / arm / "checkpoint.pt", factory, device)
+        for arm in ARMS[: 2 if request.scratch else 1]
+        if (directory / arm / "checkpoint.pt").is_file()
+    }
+    return FinetunePlan(request, info, algorithm_class, factory, device, schedule, plan["start"], pretrained, arms)
 
 
 def run_finetune(plan: FinetunePlan, report: Callable[[str], None] = print) -> Path:
@@ -161,8 +168,8 @@ def run_finetune(plan: FinetunePlan, report: Callable[[str], None] = print) -> P
     for arm in ARMS[: 2 if request.scratch else 1]:
         arm_directory = request.directory / arm
         start = plan.start if arm == "pretrained" else {"episodes": 0, "steps": 0}
-        if (arm_directory / "checkpoint.pt").is_file():
-            algorithm = _load_onto_pool(algorithm_class, arm_directory / "checkpoint.pt", factory, device)
+        if arm in plan.arms:
+            algorithm = plan.arms[arm]
         elif arm == "pretrained":
             checkpoint = Path(request.run) / "checkpoint.pt"
             algorithm = plan.pretrained or _load_onto_pool(algorithm_class, checkpoint, factory, device)

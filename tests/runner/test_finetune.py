@@ -72,6 +72,19 @@ def test_an_interrupted_arm_continues_from_its_checkpoint(trained, monkeypatch):
         finetune(FinetuneRequest(run=trained, pool="test:A", budget=6, every=2, robots=1), report=lambda line: None)
 
 
+def test_a_broken_arm_checkpoint_is_one_line_and_left_as_it_was(trained, capsys):
+    argv = ["finetune", "--run", str(trained), "--pool", "test:B", "--episodes", "2", "--robots", "1", "--no-scratch"]
+    assert main(argv) == 0
+    checkpoint = trained / "finetune" / "test-B" / "pretrained" / "checkpoint.pt"
+    checkpoint.write_bytes(checkpoint.read_bytes()[:100])  # truncated
+    rows = (checkpoint.parent / "progress.csv").read_text()
+    capsys.readouterr()
+    assert main(argv) == 2
+    error = capsys.readouterr().err
+    assert str(checkpoint) in error and "cannot be read" in error and "Traceback" not in error
+    assert (checkpoint.parent / "progress.csv").read_text() == rows
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [

@@ -47,7 +47,7 @@ class RobotEmbedding(nn.Module):
 
 def pool_robot_ids(env) -> list[str]:
     """The ids of the robots an env draws from (its training pool), in the pool's order."""
-    return [spec.robot_id for spec in env.unwrapped.pool.robots]
+    return [spec.robot_id for spec in env.get_wrapper_attr("pool").robots]
 
 
 class LearnedVectors:
@@ -103,5 +103,5 @@ class EmbeddingAgent:
         self.algorithm, self.env = algorithm, env
 
     def act(self, observation) -> np.ndarray:
-        robot_id = self.env.unwrapped.robot_spec.robot_id
+        robot_id = self.env.get_wrapper_attr("robot_spec").robot_id
         return self.algorithm._act_with(observation, self.algorithm.robot_vector(robot_id))

@@ -132,15 +132,15 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
     device = resolve_device(request.device)
     schedule = {"unit": request.unit, "budget": request.budget, "every": every, "robots": robots}
     directory = request.directory
-    pretrained = None
-    if not (directory / "finetune.json").exists():  # loaded here to refuse before anything is written
-        pretrained = _load_onto_pool(algorithm_class, checkpoint, factory, device)
-    plan = _plan(directory, info, request, schedule, pretrained)
-    arms = {  # a broken checkpoint of an arm is refused here too, as the user's
+    arms = {  # loaded here to refuse a broken one as the user's, before anything is written
         arm: _load_onto_pool(algorithm_class, directory / arm / "checkpoint.pt", factory, device)
         for arm in ARMS[: 2 if request.scratch else 1]
         if (directory / arm / "checkpoint.pt").is_file()
     }
+    pretrained = None
+    if not (directory / "finetune.json").exists():  # loaded here to refuse before anything is written
+        pretrained = _load_onto_pool(algorithm_class, checkpoint, factory, device)
+    plan = _plan(directory, info, request, schedule, pretrained)
     return FinetunePlan(request, info, algorithm_class, factory, device, schedule, plan["start"], pretrained, arms)
 
 
@@ -169,7 +169,7 @@ def run_finetune(plan: FinetunePlan, report: Callable[[str], None] = print) -> P
         arm_directory = request.directory / arm
         start = plan.start if arm == "pretrained" else {"episodes": 0, "steps": 0}
         if arm in plan.arms:
-            algorithm = plan.arms[arm]
+            algorithm = plan.arms.pop(arm)  # not kept once its arm is done
         elif arm == "pretrained":
             checkpoint = Path(request.run) / "checkpoint.pt"
             algorithm = plan.pretrained or _load_onto_pool(algorithm_class, checkpoint, factory, device)

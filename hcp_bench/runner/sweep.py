@@ -8,7 +8,7 @@ built from `OUT`.
 
 Backends:
 - `local`: a pool of `workers` processes on this machine (spawned, one torch thread each; a
-  worker that dies costs its run an attempt, and a new pool takes the runs left);
+  worker that dies costs the runs then running an attempt, and a new pool takes the runs left);
 - `ray`: each run is a Ray task (`num_cpus=1`, retried by Ray on failure) on the cluster at
   `address` (`ray start --head` on one machine, `ray start --address HEAD:6379` on the others),
   or on a local Ray instance when no address is given (its workers at normal priority: Ray's
@@ -171,8 +171,10 @@ def check_backend(backend: str, workers: int) -> None:
 
 def _run_locally(requests, *, workers, address, retries, report, done) -> list[dict[str, Any]]:
     """Each request in a pool of spawned processes. A worker that dies (killed, out of memory)
-    breaks the pool: a new one takes the runs left, and each run that had started on the
-    broken pool counts it as a failed attempt (resumed from its checkpoint, `retries` times)."""
+    breaks the pool: a new one takes the runs left, and each run that was running on the broken
+    pool counts it as a failed attempt (resumed from its checkpoint; `retries` in all). Python
+    stops every worker of a broken pool, so with several workers the runs beside the one whose
+    worker died count it too."""
     outcomes: list[dict[str, Any]] = [{} for _ in requests]
     breaks = [0] * len(requests)
     left = list(range(len(requests)))
@@ -189,31 +191,45 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
 
     context = multiprocessing.get_context("spawn")
     started = context.SimpleQueue()  # the workers say which runs they begin
-    again, started_runs = [], set()
+    begun: set[int] = set()
+    broken: list[int] = []
     with ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(), started)
     ) as pool:
-        futures = {pool.submit(_worker_run, index, requests[index], retries): index for index in indices}
+        futures = {
+            pool.submit(_worker_run, index, requests[index], retries - breaks[index]): index for index in indices
+        }
         for future in as_completed(futures):  # as each finishes
+            while not started.empty():  # read as they come: a full pipe would block the workers
+                begun.add(started.get())
             index = futures[future]
             try:
                 outcome = future.result()
             except BrokenProcessPool:
-                while not started.empty():
-                    started_runs.add(started.get())
-                if index not in started_runs:
-                    again.append(index)  # never began: not an attempt
-                    continue
-                breaks[index] += 1
-                log = _Log(requests[index].directory / "sweep.log")
-                log(f"attempt failed: the worker process died (the process pool broke, {breaks[index]} time(s))")
-                if breaks[index] <= retries:
-                    again.append(index)
-                    continue
-                outcome = {"directory": str(requests[index].directory), "status": "failed", "error": "its worker died"}
+                broken.append(index)
+                continue
             outcomes[index] = outcome
             done(outcome)
             report(f"{requests[index].directory}: {outcome['status']}")
+    started.close()
+    if not broken:
+        return []
+    if begun.isdisjoint(broken):  # the pool broke before any run began (a worker that could not start)
+        charged = broken
+    else:  # the runs that were running, but one whose result was on its way back
+        charged = [i for i in broken if i in begun and not (requests[i].directory / "evaluation.json").exists()]
+    again = [i for i in broken if i not in charged]
+    for index in charged:
+        breaks[index] += 1
+        _Log(requests[index].directory / "sweep.log")(
+            f"attempt failed: the worker process died (the process pool broke, {breaks[index]} time(s))"
+        )
+        if breaks[index] <= retries:
+            again.append(index)
+            continue
+        outcomes[index] = {"directory": str(requests[index].directory), "status": "failed", "error": "its worker died"}
+        done(outcomes[index])
+        report(f"{requests[index].directory}: failed")
     if again:
         report(f"a worker process died: {len(again)} run(s) go on in a new process pool")
     return sorted(again)

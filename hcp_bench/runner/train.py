@@ -312,6 +312,8 @@ def reopen(directory: str | Path) -> Reopened:
         )
     counts = _counts(algorithm) or recorded_count(directory)
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
+    if plan.algorithm_class.learns and not (directory / "checkpoint.pt").exists():
+        rows = []  # killed before its first checkpoint: it starts again, and so does its curve
     return Reopened(algorithm, plan, directory, rows)
 
 
@@ -324,7 +326,7 @@ def save_checkpoint(algorithm: Algorithm, directory: Path, unit: str, done: int)
     drops); for an algorithm without its own count, records `done` beside it."""
     path = directory / "checkpoint.pt"
     algorithm.save(path)
-    if counted(algorithm, unit) is None:
+    if algorithm.learns and counted(algorithm, unit) is None:
         write_json(directory / CHECKPOINT_COUNT, {unit: done, "checkpoint_sha256": _file_sha256(path)})
 
 

@@ -26,15 +26,16 @@ TILT_DAMPING_3 = TILT_DAMPING * np.eye(3)
 try:  # numpy's own kernels for np.linalg.inv and .solve, without their per-call checks and error
     # state (a third of the inverse kinematics' time; the same results, bit for bit). The damped
     # matrices here are never singular, which is all that those checks catch.
-    from numpy.linalg import _umath_linalg
+    from numpy.linalg._umath_linalg import inv as _inverse_kernel
+    from numpy.linalg._umath_linalg import solve1 as _solve_kernel
 
     def _inverse(matrix: np.ndarray) -> np.ndarray:
-        return _umath_linalg.inv(matrix, signature="d->d")
+        return _inverse_kernel(matrix, signature="d->d")
 
     def _solve(matrix: np.ndarray, vector: np.ndarray) -> np.ndarray:
-        return _umath_linalg.solve1(matrix, vector, signature="dd->d")
+        return _solve_kernel(matrix, vector, signature="dd->d")
 
-except (ImportError, AttributeError):  # pragma: no cover - a numpy without them
+except ImportError:  # pragma: no cover - a numpy without them
     _inverse, _solve = np.linalg.inv, np.linalg.solve
 
 

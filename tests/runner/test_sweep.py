@@ -146,7 +146,8 @@ def test_a_local_worker_that_dies_breaks_no_sweep(tmp_path):
     thread = threading.Thread(
         target=lambda: outcomes.extend(
             sweep_module.sweep(requests, backend="local", workers=1, boards=None, report=lines.append)
-        )
+        ),
+        daemon=True,  # a sweep that hangs fails the test below, not pytest
     )
     thread.start()
     deadline = time.monotonic() + 300
@@ -158,7 +159,8 @@ def test_a_local_worker_that_dies_breaks_no_sweep(tmp_path):
     thread.join(600)
     assert [outcome["status"] for outcome in outcomes] == ["finished", "finished"]
     assert "a worker process died: 2 run(s) go on in a new process pool" in lines
-    assert "the worker process died" in (requests[0].directory / "sweep.log").read_text()
+    log = (requests[0].directory / "sweep.log").read_text()
+    assert "the worker process died" in log and "resuming" in log  # from its checkpoint
     assert [row["episodes"] for row in _rows(requests[0].directory / "progress.csv")] == ["5", "10"]
     assert "died" not in (requests[1].directory / "sweep.log").read_text()
 

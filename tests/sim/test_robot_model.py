@@ -61,3 +61,22 @@ def test_the_floor_holds_the_arm_joints_up(model):
     assert q is not None
     assert np.linalg.norm(model.poi_position(q) - target) < 1e-3
     assert _arm_joint_heights(model, q).min() > floor - 1e-3
+
+
+def test_the_inverse_kinematics_kernels_give_np_linalgs_results_to_the_bit():
+    """`inverse_kinematics` calls numpy's kernels without np.linalg's checks, and clips with
+    minimum/maximum: the same configurations as np.linalg.inv, .solve and np.clip gave."""
+    from hcp_bench.sim.robot_model import _inverse, _solve
+
+    rng = np.random.default_rng(0)
+    for size in range(3, 11):  # the position rows, plus one per joint held above a floor
+        rows = rng.normal(size=(size, 7))
+        matrix = rows @ rows.T + 1e-4 * np.eye(size)
+        assert np.array_equal(_inverse(matrix), np.linalg.inv(matrix))
+    for _ in range(20):
+        turning = rng.normal(size=(3, 3))
+        matrix, vector = turning @ turning.T + 0.02 * np.eye(3), rng.normal(size=3)
+        assert np.array_equal(_solve(matrix, vector), np.linalg.solve(matrix, vector))
+    q = np.r_[rng.normal(scale=3.0, size=1000), 0.0, -0.0, np.inf, -np.inf]
+    lower, upper = np.full(q.shape, -2.0), np.full(q.shape, 2.0)
+    assert np.array_equal(np.minimum(np.maximum(q, lower), upper), np.clip(q, lower, upper))

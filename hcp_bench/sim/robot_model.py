@@ -172,7 +172,7 @@ class RobotModel:
                         free @ turning.T @ _solve(turning @ free @ turning.T + TILT_DAMPING_3, tilt - turning @ step)
                     )
                 # short steps follow the error down to a solution near the start
-                step *= min(1.0, MAX_STEP / (np.abs(step).max() + 1e-12))
+                step *= min(1.0, MAX_STEP / (max(map(abs, step.tolist())) + 1e-12))  # np.abs(step).max()
                 q = np.minimum(np.maximum(q + step, self.lower), self.upper)  # np.clip, without its overhead
         return best if best_effort else None
 

@@ -106,8 +106,13 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
         except Exception as error:  # noqa: BLE001 - any failure is retried from the checkpoint, then reported
             log(f"attempt {attempt + 1} failed: {type(error).__name__}: {error}")
             if attempt == retries:
-                return {"directory": str(directory), "status": "failed", "error": f"{type(error).__name__}: {error}"}
+                return failed_outcome(request, f"{type(error).__name__}: {error}")
     raise AssertionError("unreachable")
+
+
+def failed_outcome(request: RunRequest, error: str) -> dict[str, Any]:
+    """The outcome of a run that failed after its retries, on any backend."""
+    return {"directory": str(request.directory), "status": "failed", "error": error}
 
 
 class _Log:
@@ -227,7 +232,7 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
         if breaks[index] <= retries:
             again.append(index)
             continue
-        outcomes[index] = {"directory": str(requests[index].directory), "status": "failed", "error": "its worker died"}
+        outcomes[index] = failed_outcome(requests[index], "its worker died")
         done(outcomes[index])
         report(f"{requests[index].directory}: failed")
     if again:
@@ -289,8 +294,7 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
                 outcome = ray.get(reference)
             except ray.exceptions.RayError as error:  # failed after its retries; the other runs go on
                 cause = getattr(error, "cause", None) or error
-                error_text = f"{type(cause).__name__}: {cause}"
-                outcome = {"directory": str(requests[index].directory), "status": "failed", "error": error_text}
+                outcome = failed_outcome(requests[index], f"{type(cause).__name__}: {cause}")
             outcomes[index] = outcome
             done(outcome)
             report(f"{requests[index].directory}: {outcome['status']}")

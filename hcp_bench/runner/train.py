@@ -398,6 +398,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             scored = f"  recent {name} {np.mean(recent):.3g}" if recent else ""
             report(f"{unit} {count}/{target}{scored}  {wall / 60:.1f} min, about {left / 60:.1f} min left")
 
+    checkpointed = (directory / "checkpoint.pt").exists()  # at `done`, where the run resumes
     while algorithm.learns and done < target:
         done = train_chunk(algorithm, unit, min(every, target - done), done, on_progress)
         validation, *zero_shot = [
@@ -426,6 +427,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         )
         write_progress(directory, rows, sizes.progress_fields())
         save_checkpoint(algorithm, directory, unit, done)
+        checkpointed = True
         left = wall / max(done, 1) * (target - done)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
         report(
@@ -433,7 +435,8 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             f"{wall / 60:.1f} min, about {left / 60:.1f} min left"
         )
     progress_bar.close()
-    save_checkpoint(algorithm, directory, unit, done)
+    if not checkpointed:  # a reference row, which trains nothing
+        save_checkpoint(algorithm, directory, unit, done)
     tests = [tested(algorithm, request, plan.task, pool, report, directory) for pool in pools_to_test(request.split)]
     results = [result for result, _ in tests]
     training_seconds = float(rows[-1]["wall_seconds"]) if rows else 0.0

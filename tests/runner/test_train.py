@@ -217,6 +217,22 @@ def test_a_run_stopped_beside_its_second_checkpoint_loses_no_row(tmp_path, monke
     assert json.loads((directory / "evaluation.json").read_text())["episodes"] == 15
 
 
+def test_a_run_saves_one_checkpoint_per_row(tmp_path, monkeypatch):
+    """The last row's checkpoint is the one tested: it is not written again after the loop."""
+    from hcp_baselines.ddpg_her.algorithm import DdpgHer
+
+    real, saves = DdpgHer.save, []
+
+    def counted_save(self, path):
+        saves.append(self.episodes)
+        real(self, path)
+
+    monkeypatch.setattr(DdpgHer, "save", counted_save)
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "10", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    assert saves == [5, 10]
+
+
 def test_a_run_stopped_in_its_final_test_resumes_with_the_pools_left(tmp_path, monkeypatch, capsys):
     """Pools tested before the stop are kept in DIR/tested/ and not tested again, unless they
     tested another policy."""

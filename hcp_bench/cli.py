@@ -300,11 +300,14 @@ def _plot(args: argparse.Namespace) -> None:
         raise UserError(f"--out {out}: no directory {out.parent}")
     if args.kind == "finetune":
         from hcp_bench.runner.finetune import finetune_directory
+        from hcp_bench.runner.train import info_of, test_pools_named
 
-        if args.run_dir is None:
+        if args.run_dir is None or args.pool is None:
             raise UserError("plot finetune needs --run DIR (a run directory) and --pool (the pool fine-tuned on)")
+        with reading_user_input():  # not a run directory, or a pool its split does not test
+            (pool,) = test_pools_named(info_of(Path(args.run_dir))["split"], [args.pool])
         with reading_user_input(nothing_to_plot):  # not a fine-tuning directory
-            print(plots.finetune_curves(finetune_directory(args.run_dir, args.pool), out))
+            print(plots.finetune_curves(finetune_directory(args.run_dir, pool), out))
         return
     if not Path(args.runs).is_dir():
         raise UserError(f"no runs directory at {args.runs}")
@@ -312,7 +315,7 @@ def _plot(args: argparse.Namespace) -> None:
         raise UserError(f"plot {args.kind} needs --split")
     with reading_user_input(nothing_to_plot):  # no matching runs, a broken file among them
         if args.kind == "curves":
-            path = plots.learning_curves(Path(args.runs), args.split, out, pool=args.pool)
+            path = plots.learning_curves(Path(args.runs), args.split, out, pool=args.pool or "val")
         elif args.kind == "zero-shot":
             path = plots.zero_shot(Path(args.runs), args.split, out)
         else:
@@ -613,8 +616,8 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot)")
     plot.add_argument(
         "--pool",
-        default="val",
-        help="curves: val, or a test pool the runs scored (run --zero-shot); finetune: its pool",
+        help="curves: val (the default), or a test pool the runs scored (run --zero-shot); "
+        "finetune (required): the pool fine-tuned on, or held-out",
     )
     plot.add_argument("--runs", default="runs", help="folder of run directories")
     plot.add_argument("--out", required=True, help="the PNG to write")

@@ -93,8 +93,16 @@ def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):
         )
     plan = {"algorithm": "hcp-e", "split": "reacher-E", "pool": "test:E", "schedule": {"unit": "episodes"}}
     (directory / "finetune.json").write_text(json.dumps(plan))
+    run = {"algorithm": "hcp-e", "split": "reacher-E", "task": "reacher", "preset": "cpu", "seed": 0, "budget": {}}
+    (directory.parent.parent / "run.json").write_text(json.dumps(run))
     out = tmp_path / "finetune.png"
     argv = ["plot", "finetune", "--run", str(tmp_path / "hcp-e-reacher-E-seed0"), "--out", str(out)]
     assert main([*argv, "--pool", "test:E"]) == 0 and _drawn(out)
+    out.unlink()
+    assert main([*argv, "--pool", "held-out"]) == 0 and _drawn(out)  # as `finetune --pool held-out`
     assert main([*argv, "--pool", "test:A"]) == 2
     assert "not a fine-tuning directory" in capsys.readouterr().err
+    assert main([*argv, "--pool", "test:Z"]) == 2
+    assert "has no test pool 'test:Z'" in capsys.readouterr().err
+    assert main(argv) == 2
+    assert "needs --run DIR (a run directory) and --pool" in capsys.readouterr().err

@@ -268,10 +268,11 @@ def _episode_progress(pool: str, total: int, quiet: bool) -> Iterator:
 def _leaderboard_build(args: argparse.Namespace) -> None:
     from hcp_bench.files import BrokenFile
     from hcp_bench.leaderboard import build
+    from hcp_bench.leaderboard.build import DuplicateSeed
 
     if not Path(args.runs).is_dir():
         raise UserError(f"no runs directory at {args.runs}")
-    with reading_user_input((BrokenFile,)):  # a run directory's broken run.json or evaluation.json
+    with reading_user_input((BrokenFile, DuplicateSeed)):  # a broken run file, a seed run twice
         written = build(Path(args.runs), Path(args.out))
     if not written:
         print(f"no finished runs (with evaluation.json) under {args.runs}")
@@ -290,8 +291,9 @@ def _leaderboard_export(args: argparse.Namespace) -> None:
 def _plot(args: argparse.Namespace) -> None:
     from hcp_bench import plots
     from hcp_bench.files import BrokenFile
+    from hcp_bench.leaderboard.build import DuplicateSeed
 
-    nothing_to_plot = (plots.NoRuns, BrokenFile)
+    nothing_to_plot = (plots.NoRuns, BrokenFile, DuplicateSeed)
 
     out = Path(args.out)
     if out.suffix.lower() != ".png":
@@ -326,6 +328,7 @@ def _plot(args: argparse.Namespace) -> None:
 def _sweep(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
     from hcp_bench.files import BrokenFile
+    from hcp_bench.leaderboard.build import DuplicateSeed
     from hcp_bench.runner.sweep import check_backend, parse_seeds, sweep, sweep_requests
 
     with reading_user_input():  # unknown names, a bad seed range or budget, Ray missing
@@ -344,7 +347,7 @@ def _sweep(args: argparse.Namespace) -> None:
         )
         check_backend(args.backend, args.workers)
     print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
-    with reading_user_input((BrokenFile,)):  # a broken run file under --out; else not the user's
+    with reading_user_input((BrokenFile, DuplicateSeed)):  # a broken run file or a seed twice under --out
         outcomes = sweep(  # a failed run is an outcome
             requests,
             backend=args.backend,

@@ -2,22 +2,25 @@
 
 A run directory counts once it has `evaluation.json` (written by `hcp-bench run` when its
 training and final test are done). Runs are grouped by (task, split, test pool, algorithm,
-preset, budget, config, protocol); each group is one row (`COLUMNS`, documented in
-docs/leaderboards.md):
+its distribution's version, preset, budget, config, the test's trials and robots, split and
+bank hashes); each group is one row (`COLUMNS`, documented in docs/leaderboards.md), and a
+seed may appear in it once (`DuplicateSeed`):
 
 - `mean`, `std`: over every trial of every seed (success rates, or returns on the hopper),
   as the paper reports a single model's 10 trials;
 - `iqm`, `iqm_low`, `iqm_high`: the interquartile mean of the seeds' scores (each seed's mean
   over its trials) with a 95 % bootstrap interval over seeds (scipy, 2,000 resamples, seeded;
-  with one seed the interval is that seed's score). A stratified bootstrap (rliable's)
-  resamples runs within each task; a row holds one pool, the one stratum, so resampling its
-  seeds is that bootstrap;
+  with one seed the interval is that seed's score). The IQM trims a quarter of the seeds at
+  each end, rounded down as rliable does: below four seeds it trims none and is their mean.
+  A stratified bootstrap (rliable's) resamples runs within each task; a row holds one pool,
+  the one stratum, so resampling its seeds is that bootstrap;
 - provenance: distribution and version, config, split and bank hashes, git commits, hardware,
   finish date, and the command that reproduces the row.
 
 `build` writes `leaderboards/<task>.csv` for every task it found, under a lock, so that two
 builders (sweep workers finishing at once) run one after the other, and each file is
-replaced atomically.
+replaced atomically. A board's rows that the runs do not rebuild are kept; a rebuilt row
+replaces the board's only if it holds every seed of it (`build`).
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ import csv
 import fcntl
 import hashlib
 import json
+import shlex
 from collections import defaultdict
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -70,6 +74,27 @@ COLUMNS = (
     "command",
 )
 BOOTSTRAP_RESAMPLES = 2000
+KEY = (
+    "split",
+    "pool",
+    "algorithm",
+    "distribution_version",
+    "preset",
+    "budget_episodes",
+    "budget_steps",
+    "config_sha256",
+    "trials",
+    "robots",
+    "split_sha256",
+    "bank_sha256",
+)
+"""The columns that name a row (with its task, one board per task): runs that differ in any of
+them are different rows."""
+
+
+class DuplicateSeed(ValueError):
+    """Two finished runs of one seed fall in one row (a copy of a run under `runs`, an old run
+    kept beside its rerun): which to count is for the user to say, by moving one out."""
 
 
 def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, Any]]]:
@@ -113,7 +138,7 @@ def iqm_interval(scores: list[float], seed: int = 0) -> tuple[float, float, floa
 
 
 def leaderboard_rows(runs: Path) -> list[dict[str, Any]]:
-    """One row per (task, split, pool, algorithm, preset, budget, config, protocol)."""
+    """One row per task and `KEY`; a DuplicateSeed where two runs of a seed would share one."""
     groups: dict[tuple, list[tuple[dict, dict, dict]]] = defaultdict(list)
     for _, run, evaluation in finished_runs(runs):
         config_hash = config_sha256(run.get("config", {}))
@@ -124,40 +149,64 @@ def leaderboard_rows(runs: Path) -> list[dict[str, Any]]:
                 run["split"],
                 result["pool"],
                 run["algorithm"],
+                run.get("distribution_version"),
                 run["preset"],
                 budget.get("episodes"),
                 budget.get("steps"),
                 config_hash,
                 len(result["trials"]),
                 len(result["trials"][0]["robots"]),
+                run.get("split_sha256"),
+                run.get("bank_sha256"),
             )
             groups[key].append((run, evaluation, result))
-    return [_row(key, members) for key, members in sorted(groups.items(), key=lambda item: _sort_key(item[0]))]
+    rows = []
+    for _, members in sorted(groups.items(), key=lambda item: _sort_key(item[0])):
+        _check_seeds_once(members)
+        rows.append(_row(members))
+    return rows
+
+
+def _check_seeds_once(members: list[tuple[dict, dict, dict]]) -> None:
+    directories: dict[Any, str] = {}
+    for run, _, result in members:
+        seen = directories.setdefault(run["seed"], run["_directory"])
+        if seen != run["_directory"]:
+            raise DuplicateSeed(
+                f"{seen} and {run['_directory']} are both seed {run['seed']} of the row "
+                f"{run['algorithm']} on {run['split']} {result['pool']}: move one of them out of the runs folder"
+            )
 
 
 def _sort_key(key: tuple) -> tuple:
-    return tuple("" if value is None else str(value) for value in key)
+    """Numbers in numeric order (a budget of 500 before 10,000), text in text order."""
+    return tuple(_sortable("" if value is None else str(value)) for value in key)
 
 
-def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
-    task, split, pool, algorithm, preset, episodes, steps, config_hash, trials, robots = key
+def _sortable(text: str) -> tuple[int, int, str]:
+    return (0, int(text), "") if text.isdigit() else (1, 0, text)
+
+
+def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
     members = sorted(members, key=lambda member: member[0]["seed"])
+    first, result = members[0][0], members[0][2]
+    budget = first.get("budget", {})
+    trials, robots = len(result["trials"]), len(result["trials"][0]["robots"])
     trial_scores = [t["score"] for _, _, result in members for t in result["trials"]]
     seed_scores = [float(np.mean([t["score"] for t in result["trials"]])) for _, _, result in members]
     iqm, low, high = iqm_interval(seed_scores)
-    first = members[0][0]
     seeds = [run["seed"] for run, _, _ in members]
     commits = sorted({str(run.get("git_commit")) for run, _, _ in members})
     return {
-        "task": task,
-        "split": split,
-        "pool": pool,
-        "algorithm": algorithm,
+        "task": first["task"],
+        "split": first["split"],
+        "pool": result["pool"],
+        "algorithm": first["algorithm"],
         "distribution": first.get("distribution"),
         "distribution_version": first.get("distribution_version"),
-        "preset": preset,
-        "budget_episodes": episodes,
-        "budget_steps": steps,
+        "preset": first["preset"],
+        "budget_episodes": budget.get("episodes"),
+        "budget_steps": budget.get("steps"),
         "trained_episodes": _mean_count(members, "episodes"),
         "trained_steps": _mean_count(members, "steps"),
         "seeds": len(seeds),
@@ -174,7 +223,7 @@ def _row(key: tuple, members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "episode_length": round(float(np.mean([t["length"] for _, _, r in members for t in r["trials"]])), 2),
         "wall_seconds": round(float(np.mean([_training_seconds(run, e) for run, e, _ in members])), 1),
         "hardware": first.get("machine") or first.get("platform"),
-        "config_sha256": config_hash,
+        "config_sha256": config_sha256(first.get("config", {})),
         "split_sha256": first.get("split_sha256"),
         "bank_sha256": first.get("bank_sha256"),
         "git_commit": " ".join(commits),
@@ -219,7 +268,7 @@ def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
             parts.append(f"--val-robots {protocol['val_robots']}")
         if protocol.get("zero_shot_pools"):
             parts.append(f"--zero-shot {','.join(protocol['zero_shot_pools'])}")
-    parts += [f"--set {assignment}" for assignment in run.get("overrides", ())]
+    parts += [f"--set {shlex.quote(assignment)}" for assignment in run.get("overrides", ())]
     seed_list = sorted(seeds)
     parts.append("--seed N" if len(seed_list) > 1 else f"--seed {seed_list[0]}")
     command = " ".join(parts)
@@ -241,16 +290,21 @@ def locked(directory: Path) -> Iterator[None]:
 def write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
     with atomic_path(path) as temporary:
         with temporary.open("w", newline="") as stream:
-            writer = csv.DictWriter(stream, fieldnames=COLUMNS)
+            writer = csv.DictWriter(stream, fieldnames=COLUMNS, extrasaction="ignore")  # a column since dropped
             writer.writeheader()
             writer.writerows(rows)
 
 
-def build(runs: Path = Path("runs"), out: Path = Path("leaderboards")) -> dict[str, Path]:
+def build(
+    runs: Path = Path("runs"), out: Path = Path("leaderboards"), report: Callable[[str], None] = print
+) -> dict[str, Path]:
     """Writes `out/<task>.csv` from the finished runs under `runs`; task -> path.
 
     A task's file keeps its rows of runs that are no longer under `runs` (committed reference
-    rows, runs made elsewhere): rows are merged by their key, the new run winning.
+    rows, runs made elsewhere): rows are merged by their key. A rebuilt row replaces the
+    board's when it holds all of that row's seeds; one with fewer (seed 5 rebuilt from a new
+    folder, where the board has seeds 0-4 from another) leaves the board's row as it is, and
+    `report` says so: build from a folder holding every seed to replace it.
     """
     out = Path(out)
     with locked(out):
@@ -261,25 +315,26 @@ def build(runs: Path = Path("runs"), out: Path = Path("leaderboards")) -> dict[s
         for task, rows in by_task.items():
             path = out / f"{task}.csv"
             merged = {_key(row): row for row in read_rows(path)}
-            merged.update({_key(row): row for row in rows})
+            for row in rows:
+                kept = merged.get(_key(row))
+                if kept is not None and not set(_seeds(kept)) <= set(_seeds(row)):
+                    report(
+                        f"{path}: kept the row of seeds {kept['seed_list']} of {row['algorithm']} on "
+                        f"{row['split']} {row['pool']}; the runs rebuild it from seeds {row['seed_list']} only"
+                    )
+                    continue
+                merged[_key(row)] = row
             write_rows(path, sorted(merged.values(), key=lambda row: _sort_key(_key(row))))
             written[task] = path
         return written
 
 
 def _key(row: dict[str, Any]) -> tuple:
-    fields = (
-        "split",
-        "pool",
-        "algorithm",
-        "preset",
-        "budget_episodes",
-        "budget_steps",
-        "config_sha256",
-        "trials",
-        "robots",
-    )
-    return tuple("" if row.get(field) is None else str(row.get(field)) for field in fields)
+    return tuple("" if row.get(field) is None else str(row.get(field)) for field in KEY)
+
+
+def _seeds(row: dict[str, Any]) -> list[str]:
+    return str(row["seed_list"]).split()
 
 
 def read_rows(path: Path) -> list[dict[str, str]]:

@@ -142,20 +142,21 @@ def sweep(
     again as each run finishes, so a sweep stopped halfway keeps the rows of its finished runs."""
     from hcp_bench.files import BrokenFile
     from hcp_bench.leaderboard import build
+    from hcp_bench.leaderboard.build import DuplicateSeed
 
     check_backend(backend, workers)
 
     def gathered(outcome: dict[str, Any]) -> None:
         if boards is not None and outcome["status"] == "finished":
             try:
-                build(Path(requests[0].out), Path(boards))
-            except BrokenFile as error:  # another run's file: the runs go on; the last build raises it
+                build(Path(requests[0].out), Path(boards), report)
+            except (BrokenFile, DuplicateSeed) as error:  # another run's doing: the runs go on, the last build raises
                 report(f"leaderboards not built: {error}")
 
     run = _run_on_ray if backend == "ray" else _run_locally
     outcomes = run(list(requests), workers=workers, address=address, retries=retries, report=report, done=gathered)
     if boards is not None and requests:
-        for task, path in sorted(build(Path(requests[0].out), Path(boards)).items()):
+        for task, path in sorted(build(Path(requests[0].out), Path(boards), report).items()):
             report(f"leaderboard {task}: {path}")
     return outcomes
 

@@ -11,6 +11,7 @@ from scipy.stats import trim_mean
 
 from hcp_bench.cli import main
 from hcp_bench.leaderboard import COLUMNS, build, export, leaderboard_rows
+from hcp_bench.leaderboard.export import collected_rows
 
 
 def _fake_run(root, name, seed, scores, config=None, algorithm="hcp-e", pool="test:E"):
@@ -159,3 +160,72 @@ def test_the_command_carries_zero_shot_pools_and_config_changes(tmp_path):
     (directory / "run.json").write_text(json.dumps({**run, "protocol": protocol, "overrides": ["overlap=true"]}))
     (row,) = leaderboard_rows(tmp_path)
     assert "--zero-shot test:E,test:A" in row["command"] and "--set overlap=true" in row["command"]
+
+
+def test_a_seed_found_twice_under_the_runs_folder_is_refused_in_one_line(tmp_path, capsys):
+    _fake_run(tmp_path / "runs", "hcp-e-seed0", 0, [0.5])
+    _fake_run(tmp_path / "runs" / "stale", "hcp-e-seed0", 0, [0.9])  # an old copy kept beside its rerun
+    argv = ["leaderboard", "build", "--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "boards")]
+    assert main(argv) == 2
+    error = capsys.readouterr().err
+    assert "are both seed 0 of the row hcp-e on reacher-E test:E" in error and "Traceback" not in error
+    assert not list(tmp_path.glob("boards/*.csv"))
+    plot = ["plot", "zero-shot", "--split", "reacher-E", "--runs", str(tmp_path / "runs")]
+    assert main([*plot, "--out", str(tmp_path / "zero-shot.png")]) == 2  # a plot would draw it twice too
+    assert "are both seed 0 of hcp-e on reacher-E" in capsys.readouterr().err
+
+
+def test_runs_of_another_bank_split_or_plugin_version_are_other_rows(tmp_path):
+    for name, change in (("a", {}), ("b", {"bank_sha256": "c" * 64}), ("c", {"distribution_version": "0.2.0"})):
+        directory = _fake_run(tmp_path, name, 0, [0.5])
+        run = json.loads((directory / "run.json").read_text())
+        (directory / "run.json").write_text(json.dumps({**run, **change}))
+    assert len(leaderboard_rows(tmp_path)) == 3
+
+
+def test_a_rebuild_from_fewer_seeds_keeps_the_boards_row_and_says_so(tmp_path):
+    out, said = tmp_path / "boards", []
+    for seed in (0, 1):
+        _fake_run(tmp_path / "all", f"hcp-e-seed{seed}", seed, [0.2 + 0.5 * seed])
+    _fake_run(tmp_path / "new", "hcp-e-seed1", 1, [0.9])
+    build(tmp_path / "all", out)
+    before = (out / "reacher.csv").read_text()
+    build(tmp_path / "all", out)
+    assert (out / "reacher.csv").read_text() == before  # nothing new: the same bytes
+    build(tmp_path / "new", out, report=said.append)
+    assert (out / "reacher.csv").read_text() == before
+    assert "kept the row of seeds 0 1 of hcp-e on reacher-E test:E" in said[0]
+    _fake_run(tmp_path / "all", "hcp-e-seed2", 2, [0.4])
+    build(tmp_path / "all", out)  # every seed of the board's row, and one more: it replaces it
+    (row,) = collected_rows(out, "reacher")
+    assert row["seed_list"] == "0 1 2"
+
+
+def test_rows_sort_by_budget_as_numbers_and_boards_are_readable_by_others(tmp_path):
+    for episodes in (10_000, 500):
+        directory = _fake_run(tmp_path / "runs", f"hcp-e-{episodes}", 0, [0.5])
+        run = json.loads((directory / "run.json").read_text())
+        (directory / "run.json").write_text(json.dumps({**run, "budget": {"episodes": episodes, "steps": None}}))
+    (path,) = build(tmp_path / "runs", tmp_path / "boards").values()
+    with path.open() as stream:
+        assert [row["budget_episodes"] for row in csv.DictReader(stream)] == ["500", "10000"]
+    assert path.stat().st_mode & 0o044 == 0o044 & ~_umask()
+
+
+def _umask() -> int:
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def test_the_command_quotes_a_config_change_for_the_shell(tmp_path):
+    import shlex
+
+    directory = _fake_run(tmp_path, "a", 0, [0.5])
+    run = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**run, "overrides": ["hidden=[256, 256]"]}))
+    (row,) = leaderboard_rows(tmp_path)
+    assert "--set 'hidden=[256, 256]'" in row["command"]
+    assert "hidden=[256, 256]" in shlex.split(row["command"])

@@ -39,10 +39,12 @@ def _robots_sample(args: argparse.Namespace) -> None:
     from hcp_bench.robots.export import export_robot
     from hcp_bench.robots.sampling import sample_robots
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    if args.count < 1:
+        raise UserError(f"--count {args.count}: expected 1 or more robots")
     with reading_user_input():
         specs = sample_robots(args.type, args.count, args.seed)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
     for spec in specs:
         suffix, text = export_robot(spec, args.format, args.tool)
         (out / f"{spec.robot_id}{suffix}").write_text(text)
@@ -58,8 +60,10 @@ def _robots_encode(args: argparse.Namespace) -> None:
     if not path.is_file():
         raise UserError(f"no such file: {path}")
     if path.suffix == ".json":
-        with reading_user_input():
+        try:  # not JSON, or not a robot spec
             spec = RobotSpec.from_dict(json.loads(path.read_text()))
+        except ValueError as error:
+            raise UserError(f"{path}: {error}") from error
         vector = encode(spec, args.kind, tool=args.tool)
     elif args.kind in ("kinematic", "kinematic_world"):
         with reading_user_input():  # a URDF that is not a serial chain, an unknown --ee-link
@@ -116,15 +120,36 @@ def _algos_list(args: argparse.Namespace) -> None:
         print(f"{row['name']:{width}s}  {origin:24s} {row['conditions_on']}")
 
 
+RUN_SETTINGS = {
+    "algo": None,
+    "split": None,
+    "task": None,
+    "preset": "smoke",
+    "episodes": None,
+    "steps": None,
+    "seed": 0,
+    "set": [],
+    "eval_every": None,
+    "val_robots": None,
+    "zero_shot": None,
+    "out": "runs",
+}
+"""`run`'s options that make a run, unset: `--resume` takes them from the run (only --device,
+where it goes on, and --quiet apply)."""
+
+
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget, get_algorithm
     from hcp_bench.runner import RunRequest, plan_run, run_training
     from hcp_bench.runner.train import PROTOCOLS, CannotRun, continue_run, default_budget, reopen, split_task
 
     if args.resume is not None:
-        with reading_user_input():  # a missing or broken run directory
+        given = [f"--{name.replace('_', '-')}" for name, unset in RUN_SETTINGS.items() if getattr(args, name) != unset]
+        if given:
+            raise UserError(f"--resume goes on as the run's run.json says; {', '.join(given)} cannot change it")
+        with reading_user_input():  # a missing or broken run directory, a device this machine lacks
             try:
-                reopened = reopen(args.resume)
+                reopened = reopen(args.resume, device=args.device)
             except FileExistsError as error:  # finished
                 raise UserError(str(error)) from error
         continue_run(reopened, bar=_show_bar(args))  # what fails from here on is not the user's
@@ -283,7 +308,7 @@ def _leaderboard_build(args: argparse.Namespace) -> None:
 def _leaderboard_export(args: argparse.Namespace) -> None:
     from hcp_bench.leaderboard import export
 
-    with reading_user_input():  # an unknown task, a missing leaderboard
+    with reading_user_input():  # an unknown task, a missing or broken leaderboard, --csv a folder
         count = export(Path(args.boards), Path(args.csv), args.task, args.format)
     print(f"{count} rows to {args.csv}")
 
@@ -315,6 +340,11 @@ def _plot(args: argparse.Namespace) -> None:
         raise UserError(f"no runs directory at {args.runs}")
     if args.kind != "damping" and args.split is None:
         raise UserError(f"plot {args.kind} needs --split")
+    if args.split is not None:
+        from hcp_bench.robots.splits import load_split
+
+        with reading_user_input():  # an unknown split, with the closest names
+            load_split(args.split)
     with reading_user_input(nothing_to_plot):  # no matching runs, a broken file among them
         if args.kind == "curves":
             path = plots.learning_curves(Path(args.runs), args.split, out, pool=args.pool or "val")
@@ -345,7 +375,7 @@ def _sweep(args: argparse.Namespace) -> None:
             zero_shot=_pool_list(args.zero_shot),
             overrides=args.set,
         )
-        check_backend(args.backend, args.workers)
+        check_backend(args.backend, args.workers, args.retries)
     print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
     with reading_user_input((BrokenFile, DuplicateSeed)):  # a broken run file or a seed twice under --out
         outcomes = sweep(  # a failed run is an outcome
@@ -436,6 +466,20 @@ def _type_name(name: str) -> str:
     return by_lower.get(name.lower(), name)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser, its errors in one line (the usage is one `--help` away)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _seed(text: str) -> int:
+    """A seed: an integer of 0 or more (numpy and Gymnasium take no others)."""
+    if not text.strip().isdigit():
+        raise argparse.ArgumentTypeError(f"expected a seed of 0 or more, got {text!r}")
+    return int(text)
+
+
 def _formatted(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Gives `parser` and every sub-command's parser the help formatter that shows defaults."""
     parser.formatter_class = _ShowDefaults
@@ -449,7 +493,7 @@ def _formatted(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
 def build_parser() -> argparse.ArgumentParser:
     from hcp_bench import __version__
 
-    parser = argparse.ArgumentParser(prog="hcp-bench", description=DESCRIPTION)
+    parser = _Parser(prog="hcp-bench", description=DESCRIPTION)
     parser.add_argument("--version", action="version", version=f"hcp-bench {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -461,7 +505,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sample.add_argument("--type", required=True, type=_type_name, choices=list(ROBOT_TYPES), help="robot type")
     sample.add_argument("--count", type=int, default=1, help="robots to sample")
-    sample.add_argument("--seed", type=int, default=0, help="sampling seed (same seed, same robots)")
+    sample.add_argument("--seed", type=_seed, default=0, help="sampling seed (same seed, same robots)")
     sample.add_argument("--tool", choices=TOOLS, default="gripper", help="the tool at the wrist")
     sample.add_argument(
         "--format",
@@ -520,7 +564,7 @@ def build_parser() -> argparse.ArgumentParser:
     budget = run.add_mutually_exclusive_group()
     budget.add_argument("--episodes", type=int, help="training episodes (default: the preset's budget)")
     budget.add_argument("--steps", type=int, help="training env steps (default: the preset's budget)")
-    run.add_argument("--seed", type=int, default=0, help="the run's seed")
+    run.add_argument("--seed", type=_seed, default=0, help="the run's seed")
     run.add_argument(
         "--set",
         action="append",
@@ -567,7 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--pool", help="pools, comma-separated (default: every test pool of the split)")
     evaluate.add_argument("--trials", type=int, default=10, help="trials per pool")
     evaluate.add_argument("--robots", type=int, default=100, help="robots per trial")
-    evaluate.add_argument("--seed", type=int, default=0, help="first reset seed")
+    evaluate.add_argument("--seed", type=_seed, default=0, help="first reset seed")
     evaluate.add_argument("--hopper-steps", type=int, default=2048, help="steps of a hopper episode")
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
@@ -642,7 +686,17 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as error:
         print(f"hcp-bench: error: {error}", file=sys.stderr)
         return 2
+    except PATH_ERRORS as error:
+        if error.filename is None:  # not about a path: a bug, with its traceback
+            raise
+        print(f"hcp-bench: error: {error.filename}: {error.strerror}", file=sys.stderr)
+        return 2
     return 0
+
+
+PATH_ERRORS = (IsADirectoryError, NotADirectoryError, FileExistsError, PermissionError)
+"""What the system says of a path the user named (an --out that is a file, a folder given for a
+file, no write permission): one line, as for any other bad input."""
 
 
 if __name__ == "__main__":

@@ -177,3 +177,48 @@ def test_a_library_error_keeps_its_traceback(tmp_path, monkeypatch):
 def test_a_bad_count_is_a_user_error(tmp_path, capsys):
     assert main(["robots", "sample", "--type", "E", "--count", "-1", "--out", str(tmp_path)]) == 2
     assert "count" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["run", "--algo", "hcp-e", "--episodes", "1", "--steps", "2"], "not allowed with argument --episodes"),
+        (["run", "--algo", "hcp-e", "--seed", "-1"], "expected a seed of 0 or more, got '-1'"),
+        (["eval", "--algo", "oracle", "--split", "reacher-E", "--seed", "-5"], "expected a seed of 0 or more"),
+        (["plot", "curvs", "--out", "x.png"], "invalid choice: 'curvs'"),
+    ],
+)
+def test_a_command_line_argparse_refuses_is_one_line_too(argv, message):
+    result = subprocess.run([sys.executable, "-m", "hcp_bench", *argv], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert message in result.stderr and "(see hcp-bench" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_an_output_path_that_is_a_file_is_one_line(tmp_path, capsys):
+    occupied = tmp_path / "a-file"
+    occupied.write_text("")
+    argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(occupied)]
+    assert main(argv) == 2
+    assert f"{occupied / 'zero-action-reacher-E-seed0'}: Not a directory" in capsys.readouterr().err
+
+
+def test_sample_refuses_no_robots_and_encode_names_a_broken_spec(tmp_path, capsys):
+    assert main(["robots", "sample", "--type", "E", "--count", "0", "--out", str(tmp_path / "none")]) == 2
+    assert "--count 0: expected 1 or more robots" in capsys.readouterr().err
+    assert not (tmp_path / "none").exists()
+    spec = tmp_path / "broken.json"
+    spec.write_text("{cut off")
+    assert main(["robots", "encode", str(spec)]) == 2
+    assert f"{spec}: Expecting property name" in capsys.readouterr().err
+
+
+def test_an_algorithm_in_the_wrong_case_is_pointed_to_its_name(capsys):
+    assert main(["run", "--algo", "HCP-E", "--split", "reacher-E"]) == 2
+    assert "no algorithm 'HCP-E'; did you mean hcp-e" in capsys.readouterr().err
+
+
+def test_plot_names_an_unknown_split(tmp_path, capsys):
+    argv = ["plot", "curves", "--split", "reacher-e", "--runs", str(tmp_path), "--out", str(tmp_path / "c.png")]
+    assert main(argv) == 2
+    assert "unknown split 'reacher-e'" in capsys.readouterr().err

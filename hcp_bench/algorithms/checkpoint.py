@@ -39,9 +39,22 @@ def read_checkpoint(path: str | Path, algorithm: str) -> dict[str, Any]:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # truncated, corrupt, or not a torch file: unpickling fails in many ways
-        raise ValueError(f"{path} cannot be read ({type(error).__name__}: {error})") from error
+        raise ValueError(f"{path} cannot be read: {_what_failed(error)}") from error
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ValueError(f"{path} is not an hcp-bench checkpoint (format {FORMAT})")
     if payload["algorithm"] != algorithm:
         raise ValueError(f"{path} is a checkpoint of {payload['algorithm']!r}, not of {algorithm!r}")
     return payload
+
+
+def _what_failed(error: Exception) -> str:
+    """`torch.load`'s error in one line. Its refusal under `weights_only` is a page that
+    suggests loading with `weights_only=False`, which is not advice to give for a broken file."""
+    import pickle
+
+    if isinstance(error, pickle.UnpicklingError):
+        return "not a file torch loads with weights_only=True (corrupt, or not an hcp-bench checkpoint)"
+    if isinstance(error, EOFError):
+        return "it ends early (empty, or cut off while written)"
+    lines = str(error).strip().splitlines()
+    return f"{type(error).__name__}: {lines[0]}" if lines else type(error).__name__

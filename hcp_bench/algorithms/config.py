@@ -30,7 +30,28 @@ def with_overrides(config: Any, assignments: Sequence[str]) -> Any:
             hint = f"; did you mean {', '.join(close)}?" if close else f"; its fields: {', '.join(sorted(fields))}"
             raise ValueError(f"--set {assignment}: {type(config).__name__} has no field {name!r}{hint}")
         changes[name] = parse_value(getattr(config, name), text.strip(), f"--set {assignment}")
-    return dataclasses.replace(config, **changes)
+    try:
+        return dataclasses.replace(config, **changes)
+    except ValueError as error:  # the config's own range checks (`check_fields`)
+        raise ValueError(f"--set {' --set '.join(assignments)}: {error}") from None
+
+
+def check_fields(
+    config: Any, *, positive: Sequence[str] = (), non_negative: Sequence[str] = (), fractions: Sequence[str] = ()
+) -> None:
+    """A ValueError naming the first field of `config` out of its range: `positive` above 0,
+    `non_negative` 0 or more, `fractions` in [0, 1]. A tuple field (layer sizes) needs at
+    least one entry, each in range. For a config's `__post_init__`, so that a bad `--set`
+    fails before a run directory is written, not minutes into training."""
+    ranges = [(positive, "above 0", lambda v: v > 0), (non_negative, "0 or more", lambda v: v >= 0)]
+    ranges.append((fractions, "in [0, 1]", lambda v: 0 <= v <= 1))
+    for names, wanted, holds in ranges:
+        for name in names:
+            value = getattr(config, name)
+            several = isinstance(value, (tuple, list))  # a list where the config was read from JSON
+            values = value if several else (value,)
+            if not values or not all(holds(v) for v in values):
+                raise ValueError(f"{name} = {value!r}: expected {'one or more values ' if several else ''}{wanted}")
 
 
 def parse_value(current: Any, text: str, where: str) -> Any:

@@ -62,7 +62,10 @@ def get_algorithm(name: str) -> type[Algorithm]:
     """The algorithm class registered as `name`."""
     found = registrations()
     if name not in found:
-        closest = difflib.get_close_matches(name, list(found), n=3, cutoff=0.4)
+        by_lower = {known.lower(): known for known in found}  # `HCP-E` -> hcp-e, in any case
+        closest = [
+            by_lower[close] for close in difflib.get_close_matches(name.lower(), list(by_lower), n=3, cutoff=0.4)
+        ]
         hint = f"; did you mean {', '.join(closest)}?" if closest else ""
         raise ValueError(f"no algorithm {name!r}{hint} (registered: {', '.join(found) or 'none'})")
     return found[name].load()

@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from hcp_bench.files import atomic_path, read_json
+from hcp_bench.files import BrokenFile, atomic_path, read_json
 
 COLUMNS = (
     "task",
@@ -241,9 +241,11 @@ def _mean_count(members: list[tuple[dict, dict, dict]], unit: str) -> int | str:
 
 def _training_seconds(run: dict[str, Any], evaluation: dict[str, Any]) -> float:
     """The run's training wall time: from evaluation.json, else its progress.csv's last row."""
+    from hcp_bench.runner.train import read_progress
+
     if "training_seconds" in evaluation:
         return float(evaluation["training_seconds"])
-    rows = read_rows(Path(run.get("_directory", ".")) / "progress.csv")
+    rows = read_progress(Path(run.get("_directory", ".")))
     return float(rows[-1]["wall_seconds"]) if rows else 0.0
 
 
@@ -338,7 +340,17 @@ def _seeds(row: dict[str, Any]) -> list[str]:
 
 
 def read_rows(path: Path) -> list[dict[str, str]]:
+    """The rows of the board at `path` (none if there is no file); a BrokenFile for a file that
+    is not a board (not text, or without the columns that name a row)."""
     if not Path(path).is_file():
         return []
-    with Path(path).open(newline="") as stream:
-        return list(csv.DictReader(stream))
+    try:
+        with Path(path).open(newline="") as stream:
+            reader = csv.DictReader(stream)
+            rows = list(reader)
+    except (ValueError, csv.Error) as error:  # UnicodeDecodeError is a ValueError
+        raise BrokenFile(f"{path} is not a leaderboard CSV ({type(error).__name__}: {error})") from error
+    missing = [column for column in ("task", *KEY) if column not in (reader.fieldnames or ())]
+    if missing:
+        raise BrokenFile(f"{path} is not a leaderboard CSV: it lacks the columns {missing}")
+    return rows

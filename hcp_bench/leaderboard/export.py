@@ -14,7 +14,11 @@ MARKDOWN_COLUMNS = ("split", "pool", "algorithm", "preset", "budget", "seeds", "
 def collected_rows(boards: Path, task: str | None = None) -> list[dict[str, str]]:
     """The rows of `boards/<task>.csv`, or of every board."""
     boards = Path(boards)
+    if not boards.is_dir():
+        raise FileNotFoundError(f"no leaderboards folder at {boards}")
     paths = [boards / f"{task}.csv"] if task else sorted(boards.glob("*.csv"))
+    if not paths:
+        raise FileNotFoundError(f"no leaderboards (TASK.csv) in {boards}: build them with hcp-bench leaderboard build")
     if task and not paths[0].is_file():
         known = sorted(path.stem for path in boards.glob("*.csv"))
         raise FileNotFoundError(f"no leaderboard for task {task!r} in {boards} (there are: {known})")
@@ -48,13 +52,15 @@ def export(boards: Path, path: Path, task: str | None = None, form: str = "csv")
     """Writes the rows (of `task`, or all) to `path` as CSV or Markdown; the number of rows."""
     if form not in ("csv", "md"):
         raise ValueError(f"format: expected csv or md, got {form!r}")
+    if Path(path).is_dir() or not Path(path).name:
+        raise ValueError(f"--csv {str(path)!r}: name a file to write, not a folder")
     rows = collected_rows(boards, task)
     with atomic_path(path) as temporary:
         if form == "md":
             temporary.write_text(markdown(rows))
         else:
             with temporary.open("w", newline="") as stream:
-                writer = csv.DictWriter(stream, fieldnames=COLUMNS)
+                writer = csv.DictWriter(stream, fieldnames=COLUMNS, extrasaction="ignore")
                 writer.writeheader()
                 writer.writerows(rows)
     return len(rows)

@@ -124,8 +124,8 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
     checkpoint = Path(request.run) / "checkpoint.pt"
     if not checkpoint.is_file():
         raise FileNotFoundError(f"{request.run} has no checkpoint.pt to fine-tune")
-    every = request.every or max(1, request.budget // 10)
-    robots = request.robots or int(info.get("protocol", {}).get("val_robots", 50))
+    every = request.every if request.every is not None else max(1, request.budget // 10)
+    robots = request.robots if request.robots is not None else int(info.get("protocol", {}).get("val_robots", 50))
     if every < 1 or robots < 1:
         raise ValueError("finetune: --eval-every and --robots must be at least 1")
     factory = training_env_factory(algorithm_class, info["split"], info["task"], request.pool)

@@ -44,7 +44,13 @@ def parse_seeds(text: str) -> list[int]:
         raise ValueError(f"--seeds {text!r}: expected a range like 0-4 or a list like 0,2,5 of seeds >= 0") from None
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds {text!r} names a seed twice")
+    if len(seeds) > MAX_SEEDS:
+        raise ValueError(f"--seeds {text!r} names {len(seeds):,} seeds; a sweep takes at most {MAX_SEEDS:,}")
     return seeds
+
+
+MAX_SEEDS = 1000
+"""Seeds one sweep takes: each is a run directory, and a typo (`0-99999`) should not make 100,000."""
 
 
 def sweep_requests(
@@ -84,8 +90,48 @@ def sweep_requests(
                     overrides=tuple(overrides),
                     **({"budget": budget} if budget is not None else {}),
                 )
-                requests.append(plan_run(request).request)  # fails here, before anything runs, on a bad name
+                planned = plan_run(request).request  # fails here, before anything runs, on a bad name
+                check_existing_run(planned)
+                requests.append(planned)
     return requests
+
+
+def check_existing_run(request: RunRequest) -> None:
+    """A ValueError where `request`'s directory holds a run asked for differently (another
+    preset, budget, `--set` or protocol): a sweep resumes or skips a run as it is, so it must be
+    the run asked for."""
+    import dataclasses
+
+    from hcp_bench.runner.train import info_of
+
+    if not (request.directory / "run.json").is_file():
+        return
+    info = info_of(request.directory)
+    asked = {
+        "preset": request.preset,
+        "budget": dataclasses.asdict(request.budget),
+        "overrides": list(request.overrides),
+        "protocol": dataclasses.asdict(request.sizes),
+    }
+    held = {field: info.get(field) for field in asked}
+    held["overrides"] = list(held["overrides"] or ())  # runs made before `--set` record none
+    held["protocol"] = {**asked["protocol"], **(held["protocol"] or {})}
+    held["protocol"]["zero_shot_pools"] = list(held["protocol"].get("zero_shot_pools") or ())
+    asked["protocol"]["zero_shot_pools"] = list(asked["protocol"]["zero_shot_pools"])
+    differ = []
+    for field in asked:
+        there, here = held[field], asked[field]
+        if isinstance(here, dict):  # name the entries that differ
+            differ += [
+                f"{field} {key} {there.get(key)} there, {here[key]} asked"
+                for key in here
+                if there.get(key) != here[key]
+            ]
+        elif there != here:
+            differ.append(f"{field} {there} there, {here} asked")
+    if differ:
+        shown = "; ".join(differ)
+        raise ValueError(f"{request.directory} holds a run made otherwise ({shown}): choose another --out, or move it")
 
 
 def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
@@ -144,7 +190,7 @@ def sweep(
     from hcp_bench.leaderboard import build
     from hcp_bench.leaderboard.build import DuplicateSeed
 
-    check_backend(backend, workers)
+    check_backend(backend, workers, retries)
 
     def gathered(outcome: dict[str, Any]) -> None:
         if boards is not None and outcome["status"] == "finished":
@@ -161,13 +207,15 @@ def sweep(
     return outcomes
 
 
-def check_backend(backend: str, workers: int) -> None:
+def check_backend(backend: str, workers: int, retries: int = 1) -> None:
     """The ValueError `sweep` raises for these arguments (an unknown backend, fewer than one
-    worker, Ray not installed), before anything runs."""
+    worker, negative retries, Ray not installed), before anything runs."""
     if backend not in BACKENDS:
         raise ValueError(f"backend: expected one of {list(BACKENDS)}, got {backend!r}")
     if workers < 1:
         raise ValueError(f"workers: expected at least 1, got {workers}")
+    if retries < 0:
+        raise ValueError(f"retries: expected 0 or more, got {retries}")
     if backend == "ray":
         try:
             import ray  # noqa: F401

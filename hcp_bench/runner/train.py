@@ -42,7 +42,7 @@ from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
 from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import UNCHECKED, get_task
-from hcp_bench.files import atomic_path, read_json
+from hcp_bench.files import BrokenFile, atomic_path, read_json
 from hcp_bench.robots.splits import load_split, split_sha256
 
 PRESETS = ("smoke", "cpu", "paper")
@@ -193,14 +193,20 @@ def training_env_factory(algorithm: type[Algorithm], split: str, task: str, pool
 
 
 def resolve_device(device: str) -> str:
-    """`auto`: CUDA where torch sees a GPU, else the CPU. Nothing requires a GPU."""
-    if device != "auto":
-        return device
-    try:
-        import torch
-    except ImportError:
-        return "cpu"
-    return "cuda" if torch.cuda.is_available() else "cpu"
+    """`auto`: CUDA where torch sees a GPU, else the CPU. Nothing requires a GPU: a ValueError
+    for a device that is not `auto`, `cpu`, `cuda` or `cuda:N`, or a CUDA device torch does not see."""
+    import torch
+
+    kind, colon, index = device.partition(":")
+    if kind not in ("auto", "cpu", "cuda") or (colon and (kind != "cuda" or not index.isdigit())):
+        raise ValueError(f"--device {device!r}: expected auto, cpu, cuda or cuda:N")
+    if kind == "auto":
+        return "cuda" if torch.cuda.is_available() else "cpu"
+    if kind == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"--device {device}: torch sees no CUDA device here; use --device auto or cpu")
+    if kind == "cuda" and colon and int(index) >= torch.cuda.device_count():
+        raise ValueError(f"--device {device}: torch sees {torch.cuda.device_count()} CUDA devices")
+    return device
 
 
 @dataclass(frozen=True)
@@ -222,6 +228,9 @@ def plan_run(request: RunRequest) -> RunPlan:
         request = dataclasses.replace(request, protocol=request.sizes.with_changes(zero_shot_pools=resolved))
     task = split_task(request.split, request.task)
     check_family(algorithm_class, task)
+    resolve_device(request.device)  # a device this machine lacks, before anything is written
+    if request.seed < 0:
+        raise ValueError(f"--seed {request.seed}: expected a seed of 0 or more")
     if request.budget is None:
         request = dataclasses.replace(request, budget=default_budget(algorithm_class, request.preset, task))
     return RunPlan(request, algorithm_class, config, task)
@@ -295,14 +304,19 @@ class Reopened:
     """`progress.csv`'s rows up to the checkpoint."""
 
 
-def reopen(directory: str | Path) -> Reopened:
+def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     """Reads the run in `directory` and loads its checkpoint, writing nothing: a ValueError or
     FileNotFoundError for a missing or broken run directory, a FileExistsError for a finished
     run (the command line reports these as the user's; what `continue_run` raises is not)."""
     directory = Path(directory)
-    plan = plan_run(_request_of(info_of(directory), directory))
+    request = _request_of(info_of(directory), directory)
+    if device is not None:  # where it runs now, not what it is: a CUDA run may go on on a CPU
+        request = dataclasses.replace(request, device=device)
+    plan = plan_run(request)
     if (directory / "evaluation.json").exists():
         raise FileExistsError(f"{directory} has finished (its evaluation.json is written); nothing to resume")
+    for kept in sorted((directory / TESTED).glob("*.json")):  # a broken one would stop the final test
+        read_json(kept, {"policy", "reused", "result"})
     if (directory / "checkpoint.pt").exists() or not plan.algorithm_class.learns:
         algorithm, _ = load_run(directory, device=plan.request.device)
     else:
@@ -394,7 +408,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             progress_bar.set_postfix({f"recent {name}": f"{np.mean(recent):.3g}"}, refresh=False)
         if not bar and line_due():  # plain lines between validations
             wall = time.perf_counter() - started
-            left = wall / max(count, 1) * (target - count)
+            left = wall / max(count, 1) * max(target - count, 0)  # PPO's rollouts may pass an episode budget
             scored = f"  recent {name} {np.mean(recent):.3g}" if recent else ""
             report(f"{unit} {count}/{target}{scored}  {wall / 60:.1f} min, about {left / 60:.1f} min left")
 
@@ -428,7 +442,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         write_progress(directory, rows, sizes.progress_fields())
         save_checkpoint(algorithm, directory, unit, done)
         checkpointed = True
-        left = wall / max(done, 1) * (target - done)
+        left = wall / max(done, 1) * max(target - done, 0)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
         report(
             f"{unit} {done}/{target}  val {validation.metric} {_score(validation)}{zero_shot_text}  "
@@ -484,7 +498,7 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
     own = Path(directory) / TESTED / f"{pool_file_name(pool)}.json" if directory is not None else None
     tested_policy = {"counts": _counts(algorithm), "trials": sizes.test_trials, "robots": sizes.test_robots}
     if own is not None and own.is_file():
-        before = json.loads(own.read_text())
+        before = read_json(own, {"policy", "reused", "result"})
         if before["policy"] == tested_policy:
             report(f"{pool}: tested before the interruption ({own})")
             return PoolResult.from_dict(before["result"]), before["reused"]
@@ -614,11 +628,23 @@ def _request_of(info: dict[str, Any], directory: Path) -> RunRequest:
 
 
 def read_progress(directory: Path) -> list[dict[str, str]]:
+    """The rows of the run's `progress.csv`; a BrokenFile naming the file and line of one that
+    is not a row it wrote."""
     path = Path(directory) / "progress.csv"
     if not path.exists():
         return []
-    with path.open(newline="") as stream:
-        return list(csv.DictReader(stream))
+    try:
+        with path.open(newline="") as stream:
+            rows = list(csv.DictReader(stream))
+    except (ValueError, csv.Error) as error:  # not text (UnicodeDecodeError), not CSV
+        raise BrokenFile(f"{path} is not a CSV file ({type(error).__name__}: {error})") from error
+    for line, row in enumerate(rows, start=2):
+        try:
+            int(row["episodes"]), int(row["steps"]), float(row["wall_seconds"])
+        except (KeyError, TypeError, ValueError) as error:
+            problem = f"{type(error).__name__}: {error}"
+            raise BrokenFile(f"{path} line {line} is not a row hcp-bench wrote ({problem})") from None
+    return rows
 
 
 def write_progress(directory: Path, rows: list[dict], fields: tuple[str, ...]) -> None:
@@ -634,6 +660,7 @@ def write_progress(directory: Path, rows: list[dict], fields: tuple[str, ...]) -
 def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, dict[str, Any]]:
     """The trained algorithm of a run directory (from its last checkpoint), and its `run.json`;
     a ValueError or FileNotFoundError that says what is missing or wrong."""
+    device = resolve_device(device)
     info = info_of(Path(directory))
     checkpoint = Path(directory) / "checkpoint.pt"
     algorithm_class = get_algorithm(info["algorithm"])
@@ -642,7 +669,7 @@ def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, di
         if algorithm_class.learns:
             raise FileNotFoundError(f"{directory} has no checkpoint.pt yet (the run stopped before its first row)")
         return algorithm_class(algorithm_class.preset(info["preset"]), factory, seed=int(info["seed"])), info
-    return algorithm_class.load(checkpoint, factory, device=resolve_device(device)), info
+    return algorithm_class.load(checkpoint, factory, device=device), info
 
 
 def _provenance(request: RunRequest, algorithm_class, config, task: str, device: str) -> dict[str, Any]:

@@ -229,3 +229,26 @@ def test_the_command_quotes_a_config_change_for_the_shell(tmp_path):
     (row,) = leaderboard_rows(tmp_path)
     assert "--set 'hidden=[256, 256]'" in row["command"]
     assert "hidden=[256, 256]" in shlex.split(row["command"])
+
+
+def test_export_refuses_a_missing_folder_a_broken_board_or_a_folder_for_its_file(tmp_path, capsys):
+    kept = tmp_path / "kept.csv"
+    kept.write_text("what was there\n")
+    argv = ["leaderboard", "export", "--csv", str(kept)]
+    assert main([*argv, "--boards", str(tmp_path / "nowhere")]) == 2
+    assert "no leaderboards folder at" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert main([*argv, "--boards", str(tmp_path / "empty")]) == 2
+    assert "no leaderboards (TASK.csv) in" in capsys.readouterr().err
+    (tmp_path / "broken").mkdir()
+    (tmp_path / "broken" / "reacher.csv").write_bytes(b"\xff\xfe not text")
+    assert main([*argv, "--boards", str(tmp_path / "broken")]) == 2
+    assert "reacher.csv is not a leaderboard CSV" in capsys.readouterr().err
+    (tmp_path / "broken" / "reacher.csv").write_text("a,b\n1,2\n")
+    assert main([*argv, "--boards", str(tmp_path / "broken")]) == 2
+    assert "it lacks the columns" in capsys.readouterr().err
+    assert kept.read_text() == "what was there\n"
+    _fake_run(tmp_path / "runs", "a", 0, [0.5])
+    build(tmp_path / "runs", tmp_path / "boards")
+    assert main(["leaderboard", "export", "--csv", str(tmp_path), "--boards", str(tmp_path / "boards")]) == 2
+    assert "name a file to write, not a folder" in capsys.readouterr().err

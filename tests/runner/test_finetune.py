@@ -91,6 +91,9 @@ def test_a_broken_arm_checkpoint_is_one_line_and_left_as_it_was(trained, capsys)
         (["--pool", "test:Q", "--episodes", "2"], "its test pools are"),
         (["--pool", "val", "--episodes", "2"], "no test pool 'val'"),
         (["--pool", "test:E", "--episodes", "0"], "at least 1"),
+        (["--pool", "test:E", "--episodes", "2", "--robots", "0"], "--robots must be at least 1"),
+        (["--pool", "test:E", "--episodes", "2", "--eval-every", "0"], "--eval-every and --robots"),
+        (["--pool", "test:E", "--episodes", "2", "--device", "gpu"], "expected auto, cpu, cuda or cuda:N"),
     ],
 )
 def test_bad_requests_are_one_line(trained, argv, message, capsys):

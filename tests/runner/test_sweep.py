@@ -24,11 +24,17 @@ def test_seed_ranges(text, seeds):
     assert parse_seeds(text) == seeds
 
 
-@pytest.mark.parametrize("text", ["2-1", "a", "-1", "0,0", "0-"])
+@pytest.mark.parametrize("text", ["2-1", "a", "-1", "0,0", "0-", "0-99999"])
 def test_a_bad_seed_range_is_one_line(text, capsys, tmp_path):
     argv = ["sweep", "--algos", "random", "--splits", "hopper", "--seeds", text, "--out", str(tmp_path)]
     assert main(argv) == 2
     assert "--seeds" in capsys.readouterr().err
+
+
+def test_negative_retries_are_one_line(tmp_path, capsys):
+    argv = ["sweep", "--algos", "random", "--splits", "hopper", "--retries", "-1", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    assert "retries: expected 0 or more" in capsys.readouterr().err and not list(tmp_path.iterdir())
 
 
 def test_an_unknown_name_fails_before_anything_runs(tmp_path, capsys):
@@ -86,6 +92,9 @@ def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_boa
     capsys.readouterr()
     assert main(argv) == 0
     assert capsys.readouterr().out.count("done before") == 4
+    other_budget = [*argv[: argv.index("--steps")], "--steps", "2", *argv[argv.index("--steps") + 2 :]]
+    assert main(other_budget) == 2  # a finished run of another budget is not "done before"
+    assert "holds a run made otherwise (budget steps 1 there, 2 asked)" in capsys.readouterr().err
 
 
 def test_a_sweep_stopped_after_its_first_run_keeps_that_runs_row(tmp_path):

@@ -380,5 +380,52 @@ def test_a_corrupt_checkpoint_is_one_line_and_left_as_it_is(tmp_path, capsys):
     (directory / "checkpoint.pt").write_bytes(b"truncated")
     capsys.readouterr()
     assert main(["run", "--resume", str(directory)]) == 2
-    assert "cannot be read" in capsys.readouterr().err
+    error = capsys.readouterr().err
+    assert "cannot be read" in error and len(error.strip().splitlines()) == 1
+    assert "weights_only=False" not in error  # torch's advice, wrong for a broken file
     assert (directory / "checkpoint.pt").read_bytes() == b"truncated"
+
+
+def test_a_broken_file_of_an_interrupted_run_is_named_in_one_line_on_resume(tmp_path, capsys):
+    argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    directory = tmp_path / "zero-action-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()  # as if killed in its final test
+    (directory / "tested" / "test-A.json").write_text("{cut off")
+    capsys.readouterr()
+    assert main(["run", "--resume", str(directory)]) == 2
+    assert "test-A.json is not readable JSON" in capsys.readouterr().err
+    (directory / "tested" / "test-A.json").unlink()
+    (directory / "progress.csv").write_text("episodes,steps,wall_seconds,val_score,val_metric\ngarbage,1,2,3,x\n")
+    assert main(["run", "--resume", str(directory)]) == 2
+    assert "progress.csv line 2 is not a row hcp-bench wrote" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        (["--set", "batch_size=-5"], "--set batch_size=-5: batch_size = -5: expected above 0"),
+        (["--set", "hidden="], "hidden = (): expected one or more values above 0"),
+        (["--set", "gamma=5"], "gamma = 5.0: expected in [0, 1]"),
+        (["--device", "gpu"], "--device 'gpu': expected auto, cpu, cuda or cuda:N"),
+    ],
+)
+def test_a_run_asked_for_wrongly_is_refused_before_anything_is_written(options, message, tmp_path, capsys):
+    argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path), *options]
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_cuda_asked_for_where_torch_sees_none_is_one_line(tmp_path, capsys, monkeypatch):
+    import torch
+
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
+    assert main([*argv, "--device", "cuda"]) == 2
+    assert "torch sees no CUDA device here" in capsys.readouterr().err
+
+
+def test_resume_refuses_options_it_would_ignore(tmp_path, capsys):
+    assert main(["run", "--resume", str(tmp_path), "--episodes", "5", "--seed", "3"]) == 2
+    assert "--episodes, --seed cannot change it" in capsys.readouterr().err

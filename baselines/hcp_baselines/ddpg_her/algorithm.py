@@ -28,6 +28,7 @@ from hcp_baselines.common.her import Episode, ReplayBuffer, her_transitions
 from hcp_baselines.common.networks import Actor, Critic
 from hcp_baselines.ddpg_her import update
 from hcp_bench.algorithms import Algorithm, Budget, Progress
+from hcp_bench.algorithms.config import check_fields
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -56,6 +57,14 @@ class DdpgHerConfig:
     """Play the next episode in a second process while the learner takes this one's gradient
     steps (`hcp_baselines.ddpg_her.collector`): both cores busy, the explorer's weights one
     episode's gradient steps behind. Off in `paper` (the reference's loop is sequential)."""
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            positive=("actor_lr", "critic_lr", "batch_size", "buffer_size", "hidden", "torch_threads"),
+            non_negative=("critic_weight_decay", "warmup_episodes", "action_noise", "gradient_steps", "action_l2"),
+            fractions=("gamma", "tau", "random_action"),
+        )
 
 
 PAPER = DdpgHerConfig()
@@ -360,6 +369,10 @@ class HcpIConfig(DdpgHerConfig):
     """Numbers per learned robot vector (SEED Table 4 gives 32 for the hopper)."""
     embedding_lr: float = 1e-4
     """Adam's step size for the vectors (the networks' own in `paper`)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_fields(self, positive=("embedding_dim", "embedding_lr"))
 
 
 class HcpI(LearnedVectors, DdpgHer):

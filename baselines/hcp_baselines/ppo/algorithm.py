@@ -29,6 +29,7 @@ from hcp_baselines.common.embedding import LearnedVectors, RobotEmbedding, pool_
 from hcp_baselines.ppo.policy import ActorCritic
 from hcp_baselines.ppo.rollout import ActorPool, flat_observation
 from hcp_bench.algorithms import Algorithm, Budget, Progress
+from hcp_bench.algorithms.config import check_fields
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -50,6 +51,15 @@ class PpoConfig:
     """Processes that step the actors (1: in this process). Where the actors run, not what they do."""
     torch_threads: int = 1
     """Torch threads per process (the default made training 16x slower on two cores)."""
+
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            positive=("actors", "rollout_steps", "hidden", "lr", "clip", "minibatch", "epochs", "max_grad_norm"),
+            non_negative=("value_coef", "entropy_coef"),
+            fractions=("gamma", "gae_lambda"),
+        )
+        check_fields(self, positive=("workers", "torch_threads"))  # where it runs
 
 
 PAPER = PpoConfig()
@@ -261,6 +271,10 @@ class PpoDynamics(Ppo):
 class HcpIPpoConfig(PpoConfig):
     embedding_dim: int = 32
     """Numbers per learned robot vector (v_h, SEED Table 4)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_fields(self, positive=("embedding_dim",))
 
 
 class HcpIPpo(LearnedVectors, Ppo):

@@ -22,6 +22,7 @@ import torch
 from stable_baselines3 import SAC, HerReplayBuffer
 
 from hcp_bench.algorithms import Algorithm, Budget, Progress
+from hcp_bench.algorithms.config import check_fields
 
 EPISODE_STEPS = 200
 """Steps per training episode of the manipulator tasks, when the env does not say."""
@@ -43,11 +44,20 @@ class SacHerConfig:
     torch_threads: int = 1
     """Torch threads in this process (one per process: the default made SB3 16x slower on two cores)."""
 
+    def __post_init__(self) -> None:
+        check_fields(
+            self,
+            positive=("learning_rate", "buffer_size", "batch_size", "n_sampled_goal", "torch_threads"),
+            non_negative=("learning_starts",),
+            fractions=("gamma",),
+        )
+
 
 class SacHer(Algorithm):
     name = "sb3-sac-her"
     conditions_on = "the HCP-E kinematic vector (Stable-Baselines3 SAC with its HerReplayBuffer)"
     hardware = "kinematic"
+    families = ("manipulator",)  # HER relabels goals: the hopper has none
     Config = SacHerConfig
     presets = {
         "smoke": SacHerConfig(buffer_size=20_000, batch_size=64),

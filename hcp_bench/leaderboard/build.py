@@ -196,7 +196,7 @@ def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
     seed_scores = [float(np.mean([t["score"] for t in result["trials"]])) for _, _, result in members]
     iqm, low, high = iqm_interval(seed_scores)
     seeds = [run["seed"] for run, _, _ in members]
-    commits = sorted({str(run.get("git_commit")) for run, _, _ in members})
+    commits = sorted({str(commit) for run, _, _ in members for commit in run_commits(run)})
     return {
         "task": first["task"],
         "split": first["split"],
@@ -230,6 +230,11 @@ def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "date": max(str(e.get("finished_at", "")) for _, e, _ in members),
         "command": reproducing_command(first, seeds),
     }
+
+
+def run_commits(run: dict[str, Any]) -> list[Any]:
+    """The commits a run was made with: the one it started at and each it was resumed at."""
+    return [run.get("git_commit"), *(resume.get("git_commit") for resume in run.get("resumes", ()))]
 
 
 def _mean_count(members: list[tuple[dict, dict, dict]], unit: str) -> int | str:

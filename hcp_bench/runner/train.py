@@ -373,8 +373,22 @@ def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool
     episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
     # the curve agrees with the checkpoint from here on
     write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
+    record_resume(run.directory, counts)
     report(f"resuming {run.directory} at episode {episodes}, step {steps}")
     return _continue(run.algorithm, run.plan, run.directory, run.rows, report, bar)
+
+
+def record_resume(directory: Path, counts: dict[str, int]) -> None:
+    """Appends this resume (the counts it goes on from, the commit and command that go on, the
+    time) to `run.json`'s `resumes`: a run resumed across commits names every one of them."""
+    info = info_of(directory)
+    resume = {
+        **counts,
+        "git_commit": git_commit(),
+        "command": " ".join(sys.argv),
+        "at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+    write_json(directory / "run.json", {**info, "resumes": [*info.get("resumes", ()), resume]})
 
 
 def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[dict], report, bar: bool) -> Path:

@@ -252,3 +252,12 @@ def test_export_refuses_a_missing_folder_a_broken_board_or_a_folder_for_its_file
     build(tmp_path / "runs", tmp_path / "boards")
     assert main(["leaderboard", "export", "--csv", str(tmp_path), "--boards", str(tmp_path / "boards")]) == 2
     assert "name a file to write, not a folder" in capsys.readouterr().err
+
+
+def test_a_run_resumed_at_other_commits_names_them_all(tmp_path):
+    directory = _fake_run(tmp_path, "a", 0, [0.5])
+    run = json.loads((directory / "run.json").read_text())
+    resumes = [{"episodes": 50, "git_commit": "def456", "command": "hcp-bench run --resume a", "at": "x"}]
+    (directory / "run.json").write_text(json.dumps({**run, "resumes": resumes}))
+    (row,) = leaderboard_rows(tmp_path)
+    assert row["git_commit"] == "abc123 def456"

@@ -187,6 +187,8 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     rows = _progress(directory)
     assert [int(row["episodes"]) for row in rows] == [5, 10, 15]
     assert rows[: len(before)] == before  # the rows written before the kill are kept as they were
+    (resume,) = json.loads((directory / "run.json").read_text())["resumes"]  # its commit, for the row's provenance
+    assert set(resume) >= {"episodes", "git_commit", "command", "at"} and resume["episodes"] in (0, 5, 10)
     assert (directory / "evaluation.json").exists()
     assert main(["run", "--resume", str(directory)]) == 2  # finished: nothing to resume
 

@@ -120,22 +120,10 @@ def _algos_list(args: argparse.Namespace) -> None:
         print(f"{row['name']:{width}s}  {origin:24s} {row['conditions_on']}")
 
 
-RUN_SETTINGS = {
-    "algo": None,
-    "split": None,
-    "task": None,
-    "preset": "smoke",
-    "episodes": None,
-    "steps": None,
-    "seed": 0,
-    "set": [],
-    "eval_every": None,
-    "val_robots": None,
-    "zero_shot": None,
-    "out": "runs",
-}
-"""`run`'s options that make a run, unset: `--resume` takes them from the run (only --device,
-where it goes on, and --quiet apply)."""
+RUN_SETTINGS = ("algo", "split", "task", "preset", "episodes", "steps", "seed", "set", "eval_every", "val_robots")
+RUN_SETTINGS += ("zero_shot", "out")
+"""`run`'s options that make a run: `--resume` takes them from the run (only --device, where it
+goes on, and --quiet apply), so they must be left at their defaults (`args.unset`)."""
 
 
 def _run(args: argparse.Namespace) -> None:
@@ -144,7 +132,7 @@ def _run(args: argparse.Namespace) -> None:
     from hcp_bench.runner.train import PROTOCOLS, CannotRun, continue_run, default_budget, reopen, split_task
 
     if args.resume is not None:
-        given = [f"--{name.replace('_', '-')}" for name, unset in RUN_SETTINGS.items() if getattr(args, name) != unset]
+        given = [f"--{name.replace('_', '-')}" for name, unset in args.unset.items() if getattr(args, name) != unset]
         if given:
             raise UserError(f"--resume goes on as the run's run.json says; {', '.join(given)} cannot change it")
         with reading_user_input():  # a missing or broken run directory, a device this machine lacks
@@ -583,7 +571,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
-    run.set_defaults(run=_run)
+    run.set_defaults(run=_run, unset={name: run.get_default(name) for name in RUN_SETTINGS})
 
     tune = commands.add_parser(
         "finetune", help="train a run's policy further on new robots, beside a from-scratch run of the same budget"

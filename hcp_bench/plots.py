@@ -45,19 +45,14 @@ def _pyplot():
 def _runs(runs: Path, split: str | None = None):
     """(directory, run.json) of the runs under `runs` (of `split`); a DuplicateSeed where two
     would draw as the same seed of one algorithm."""
-    from hcp_bench.leaderboard.build import DuplicateSeed
+    from hcp_bench.leaderboard.build import claim_seed
 
-    seen: dict[tuple, Path] = {}
+    claimed: dict[tuple, Path] = {}
     for info_path in sorted(Path(runs).glob("**/run.json")):
         info = read_json(info_path)
         if split is None or info.get("split") == split:
             key = (info.get("algorithm"), info.get("split"), info.get("task"), info.get("seed"))
-            before = seen.setdefault(key, info_path.parent)
-            if before != info_path.parent:
-                raise DuplicateSeed(
-                    f"{before} and {info_path.parent} are both seed {key[3]} of {key[0]} on {key[1]}: "
-                    "move one of them out of the runs folder"
-                )
+            claim_seed(claimed, key, info_path.parent, key[3], f"{key[0]} on {key[1]}")
             yield info_path.parent, info
 
 

@@ -97,6 +97,15 @@ class DuplicateSeed(ValueError):
     kept beside its rerun): which to count is for the user to say, by moving one out."""
 
 
+def claim_seed(claimed: dict[Any, Any], key: Any, directory: Any, seed: Any, of: str) -> None:
+    """Records `directory` as the run of `key` (a row's, or a plot's line, with the seed); a
+    DuplicateSeed naming both directories where another run has it already."""
+    before = claimed.setdefault(key, directory)
+    if before != directory:
+        where = "move one of them out of the runs folder"
+        raise DuplicateSeed(f"{before} and {directory} are both seed {seed} of {of}: {where}")
+
+
 def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, Any]]]:
     """(directory, run.json, evaluation.json) of every finished run under `runs`, in name order."""
     for evaluation_path in sorted(Path(runs).glob("**/evaluation.json")):
@@ -168,14 +177,10 @@ def leaderboard_rows(runs: Path) -> list[dict[str, Any]]:
 
 
 def _check_seeds_once(members: list[tuple[dict, dict, dict]]) -> None:
-    directories: dict[Any, str] = {}
+    claimed: dict[Any, str] = {}
     for run, _, result in members:
-        seen = directories.setdefault(run["seed"], run["_directory"])
-        if seen != run["_directory"]:
-            raise DuplicateSeed(
-                f"{seen} and {run['_directory']} are both seed {run['seed']} of the row "
-                f"{run['algorithm']} on {run['split']} {result['pool']}: move one of them out of the runs folder"
-            )
+        row = f"the row {run['algorithm']} on {run['split']} {result['pool']}"
+        claim_seed(claimed, run["seed"], run["_directory"], run["seed"], row)
 
 
 def _sort_key(key: tuple) -> tuple:

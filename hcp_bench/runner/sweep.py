@@ -102,33 +102,17 @@ def check_existing_run(request: RunRequest) -> None:
     the run asked for."""
     import dataclasses
 
-    from hcp_bench.runner.train import info_of
+    from hcp_bench.runner.train import _request_of, info_of
 
     if not (request.directory / "run.json").is_file():
         return
-    info = info_of(request.directory)
-    asked = {
-        "preset": request.preset,
-        "budget": dataclasses.asdict(request.budget),
-        "overrides": list(request.overrides),
-        "protocol": dataclasses.asdict(request.sizes),
-    }
-    held = {field: info.get(field) for field in asked}
-    held["overrides"] = list(held["overrides"] or ())  # runs made before `--set` record none
-    held["protocol"] = {**asked["protocol"], **(held["protocol"] or {})}
-    held["protocol"]["zero_shot_pools"] = list(held["protocol"].get("zero_shot_pools") or ())
-    asked["protocol"]["zero_shot_pools"] = list(asked["protocol"]["zero_shot_pools"])
-    differ = []
-    for field in asked:
-        there, here = held[field], asked[field]
-        if isinstance(here, dict):  # name the entries that differ
-            differ += [
-                f"{field} {key} {there.get(key)} there, {here[key]} asked"
-                for key in here
-                if there.get(key) != here[key]
-            ]
-        elif there != here:
-            differ.append(f"{field} {there} there, {here} asked")
+    held = _request_of(info_of(request.directory), request.directory)  # as a resume reads it
+    differ = [f"preset {held.preset} there, {request.preset} asked"] if held.preset != request.preset else []
+    if held.overrides != request.overrides:
+        differ.append(f"overrides {list(held.overrides)} there, {list(request.overrides)} asked")
+    for field, there, here in (("budget", held.budget, request.budget), ("protocol", held.sizes, request.sizes)):
+        there, here = dataclasses.asdict(there), dataclasses.asdict(here)  # name the entries that differ
+        differ += [f"{field} {key} {there[key]} there, {here[key]} asked" for key in here if there[key] != here[key]]
     if differ:
         shown = "; ".join(differ)
         raise ValueError(f"{request.directory} holds a run made otherwise ({shown}): choose another --out, or move it")

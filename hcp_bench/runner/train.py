@@ -316,7 +316,7 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     if (directory / "evaluation.json").exists():
         raise FileExistsError(f"{directory} has finished (its evaluation.json is written); nothing to resume")
     for kept in sorted((directory / TESTED).glob("*.json")):  # a broken one would stop the final test
-        read_json(kept, {"policy", "reused", "result"})
+        read_json(kept, TESTED_KEYS)
     if (directory / "checkpoint.pt").exists() or not plan.algorithm_class.learns:
         algorithm, _ = load_run(directory, device=plan.request.device)
     else:
@@ -491,6 +491,8 @@ REUSED_RESULTS = ".reused-results"
 
 TESTED = "tested"
 """The folder, in a run directory, of its final test's finished pools (kept across a resume)."""
+TESTED_KEYS = frozenset({"policy", "reused", "result"})
+"""What each file of `TESTED` holds."""
 
 
 def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, report=print, directory=None):
@@ -512,7 +514,7 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
     own = Path(directory) / TESTED / f"{pool_file_name(pool)}.json" if directory is not None else None
     tested_policy = {"counts": _counts(algorithm), "trials": sizes.test_trials, "robots": sizes.test_robots}
     if own is not None and own.is_file():
-        before = read_json(own, {"policy", "reused", "result"})
+        before = read_json(own, TESTED_KEYS)
         if before["policy"] == tested_policy:
             report(f"{pool}: tested before the interruption ({own})")
             return PoolResult.from_dict(before["result"]), before["reused"]

@@ -347,9 +347,9 @@ def _sweep(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget
     from hcp_bench.files import BrokenFile
     from hcp_bench.leaderboard.build import DuplicateSeed
-    from hcp_bench.runner.sweep import check_backend, parse_seeds, sweep, sweep_requests
+    from hcp_bench.runner.sweep import check_sweep_options, parse_seeds, sweep, sweep_requests
 
-    with reading_user_input():  # unknown names, a bad seed range or budget, Ray missing
+    with reading_user_input():  # unknown names, a bad seed range, budget or folder, Ray missing or unreachable
         budget = Budget(episodes=args.episodes) if args.episodes is not None else None
         budget = Budget(steps=args.steps) if args.steps is not None else budget
         requests = sweep_requests(
@@ -363,7 +363,9 @@ def _sweep(args: argparse.Namespace) -> None:
             zero_shot=_pool_list(args.zero_shot),
             overrides=args.set,
         )
-        check_backend(args.backend, args.workers, args.retries)
+        check_sweep_options(
+            args.backend, args.workers, args.retries, address=args.address, out=Path(args.out), boards=Path(args.boards)
+        )
     print(f"{len(requests)} runs on {args.backend} with {args.workers} workers")
     with reading_user_input((BrokenFile, DuplicateSeed)):  # a broken run file or a seed twice under --out
         outcomes = sweep(  # a failed run is an outcome

@@ -174,7 +174,9 @@ def sweep(
     from hcp_bench.leaderboard import build
     from hcp_bench.leaderboard.build import DuplicateSeed
 
-    check_backend(backend, workers, retries)
+    check_sweep_options(
+        backend, workers, retries, address=address, out=Path(requests[0].out) if requests else None, boards=boards
+    )
 
     def gathered(outcome: dict[str, Any]) -> None:
         if boards is not None and outcome["status"] == "finished":
@@ -191,20 +193,67 @@ def sweep(
     return outcomes
 
 
-def check_backend(backend: str, workers: int, retries: int = 1) -> None:
-    """The ValueError `sweep` raises for these arguments (an unknown backend, fewer than one
-    worker, negative retries, Ray not installed), before anything runs."""
+def check_sweep_options(
+    backend: str,
+    workers: int,
+    retries: int = 1,
+    *,
+    address: str | None = None,
+    out: Path | None = None,
+    boards: Path | None = None,
+) -> None:
+    """The ValueError `sweep` raises for these arguments, before anything runs: an unknown
+    backend, fewer than one worker, negative retries, Ray not installed, `address` without
+    `ray` or with nothing answering there, and `out` or `boards` that cannot be folders (a
+    sweep would find that out only when its first run finished)."""
     if backend not in BACKENDS:
         raise ValueError(f"backend: expected one of {list(BACKENDS)}, got {backend!r}")
     if workers < 1:
         raise ValueError(f"workers: expected at least 1, got {workers}")
     if retries < 0:
         raise ValueError(f"retries: expected 0 or more, got {retries}")
+    for option, folder in (("out", out), ("boards", boards)):
+        file = next((path for path in (folder, *folder.parents) if path.exists()), None) if folder else None
+        if file is not None and not file.is_dir():
+            raise ValueError(f"{option} {folder}: {file} is a file, not a folder")
+    if address and backend != "ray":
+        raise ValueError(f"address {address!r} is a Ray cluster's: it needs --backend ray")
     if backend == "ray":
         try:
             import ray  # noqa: F401
         except ImportError:
             raise ValueError("--backend ray needs Ray: pip install 'hcp-bench[ray]'") from None
+        if address:
+            check_ray_address(address)
+
+
+RAY_CLIENT_PORT = 10001
+"""The port of a `ray://HOST` address without one (Ray Client's default)."""
+
+
+def check_ray_address(address: str, timeout: float = 10.0) -> None:
+    """A ValueError where nothing answers at a Ray cluster's `address` (`HOST:PORT`, as
+    `ray start --head --port PORT` printed it, or `ray://HOST[:PORT]`) within `timeout`
+    seconds: `ray.init` retries an unreachable head for minutes, printing its own warnings.
+    `auto` and `local` are left to Ray."""
+    import socket
+
+    if address in ("auto", "local"):
+        return
+    client = address.startswith("ray://")
+    host, colon, port = address.removeprefix("ray://").rpartition(":")
+    if not colon and client:
+        host, port = port, str(RAY_CLIENT_PORT)
+    if not host or not port.isdigit():
+        raise ValueError(f"address {address!r}: expected HOST:PORT, ray://HOST[:PORT] or auto")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            pass
+    except OSError as error:
+        reason = error.strerror or str(error) or type(error).__name__
+        raise ValueError(
+            f"address {address}: nothing answers at {host}:{port} ({reason}); is `ray start --head` running there?"
+        ) from None
 
 
 def _run_locally(requests, *, workers, address, retries, report, done) -> list[dict[str, Any]]:

@@ -5,13 +5,14 @@ leaderboards."""
 import csv
 import multiprocessing
 import os
+import socket
 
 import pytest
 
 from hcp_bench.algorithms import Budget
 from hcp_bench.cli import main
 from hcp_bench.runner import sweep as sweep_module
-from hcp_bench.runner.sweep import parse_seeds, run_or_resume, sweep_requests
+from hcp_bench.runner.sweep import check_ray_address, parse_seeds, run_or_resume, sweep_requests
 
 
 def _rows(path):
@@ -35,6 +36,41 @@ def test_negative_retries_are_one_line(tmp_path, capsys):
     argv = ["sweep", "--algos", "random", "--splits", "hopper", "--retries", "-1", "--out", str(tmp_path)]
     assert main(argv) == 2
     assert "retries: expected 0 or more" in capsys.readouterr().err and not list(tmp_path.iterdir())
+
+
+def test_boards_or_out_that_cannot_be_folders_fail_before_anything_runs(tmp_path, capsys):
+    file = tmp_path / "file"
+    file.write_text("")
+    runs = tmp_path / "runs"
+    argv = ["sweep", "--algos", "random", "--splits", "hopper", "--out", str(runs), "--boards", str(file / "boards")]
+    assert main(argv) == 2
+    assert f"boards {file / 'boards'}: {file} is a file, not a folder" in capsys.readouterr().err
+    assert not runs.exists()
+    assert main(["sweep", "--algos", "random", "--splits", "hopper", "--out", str(file)]) == 2
+    assert f"out {file}: {file} is a file, not a folder" in capsys.readouterr().err
+
+
+def _closed_port():
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_a_ray_address_where_nothing_answers_fails_at_once(tmp_path, capsys):
+    address = f"127.0.0.1:{_closed_port()}"
+    argv = ["sweep", "--algos", "random", "--splits", "hopper", "--backend", "ray", "--address", address]
+    assert main([*argv, "--out", str(tmp_path)]) == 2  # ray.init would retry it for minutes
+    assert f"address {address}: nothing answers at {address}" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+    assert main([*argv[:-4], "--address", address, "--out", str(tmp_path)]) == 2  # the local backend
+    assert "it needs --backend ray" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="expected HOST:PORT"):
+        check_ray_address("head-without-port")
+    with socket.socket() as head:  # something listening: the check passes
+        head.bind(("127.0.0.1", 0))
+        head.listen()
+        check_ray_address(f"127.0.0.1:{head.getsockname()[1]}")
+        check_ray_address(f"ray://127.0.0.1:{head.getsockname()[1]}")
 
 
 def test_an_unknown_name_fails_before_anything_runs(tmp_path, capsys):

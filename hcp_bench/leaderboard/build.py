@@ -150,30 +150,34 @@ def leaderboard_rows(runs: Path) -> list[dict[str, Any]]:
     """One row per task and `KEY`; a DuplicateSeed where two runs of a seed would share one."""
     groups: dict[tuple, list[tuple[dict, dict, dict]]] = defaultdict(list)
     for _, run, evaluation in finished_runs(runs):
-        config_hash = config_sha256(run.get("config", {}))
-        budget = run.get("budget", {})
         for result in evaluation["results"]:
-            key = (
-                run["task"],
-                run["split"],
-                result["pool"],
-                run["algorithm"],
-                run.get("distribution_version"),
-                run["preset"],
-                budget.get("episodes"),
-                budget.get("steps"),
-                config_hash,
-                len(result["trials"]),
-                len(result["trials"][0]["robots"]),
-                run.get("split_sha256"),
-                run.get("bank_sha256"),
-            )
-            groups[key].append((run, evaluation, result))
+            fields = key_fields(run, result)
+            groups[tuple(fields[column] for column in ("task", *KEY))].append((run, evaluation, result))
     rows = []
     for _, members in sorted(groups.items(), key=lambda item: _sort_key(item[0])):
         _check_seeds_once(members)
         rows.append(_row(members))
     return rows
+
+
+def key_fields(run: dict[str, Any], result: dict[str, Any]) -> dict[str, Any]:
+    """The task and `KEY` columns of the row that `result` (one pool of `run`'s evaluation) counts in."""
+    budget = run.get("budget", {})
+    return {
+        "task": run["task"],
+        "split": run["split"],
+        "pool": result["pool"],
+        "algorithm": run["algorithm"],
+        "distribution_version": run.get("distribution_version"),
+        "preset": run["preset"],
+        "budget_episodes": budget.get("episodes"),
+        "budget_steps": budget.get("steps"),
+        "config_sha256": config_sha256(run.get("config", {})),
+        "trials": len(result["trials"]),
+        "robots": len(result["trials"][0]["robots"]),
+        "split_sha256": run.get("split_sha256"),
+        "bank_sha256": run.get("bank_sha256"),
+    }
 
 
 def _check_seeds_once(members: list[tuple[dict, dict, dict]]) -> None:
@@ -195,23 +199,14 @@ def _sortable(text: str) -> tuple[int, int, str]:
 def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
     members = sorted(members, key=lambda member: member[0]["seed"])
     first, result = members[0][0], members[0][2]
-    budget = first.get("budget", {})
-    trials, robots = len(result["trials"]), len(result["trials"][0]["robots"])
     trial_scores = [t["score"] for _, _, result in members for t in result["trials"]]
     seed_scores = [float(np.mean([t["score"] for t in result["trials"]])) for _, _, result in members]
     iqm, low, high = iqm_interval(seed_scores)
     seeds = [run["seed"] for run, _, _ in members]
     commits = sorted({str(commit) for run, _, _ in members for commit in run_commits(run)})
     return {
-        "task": first["task"],
-        "split": first["split"],
-        "pool": result["pool"],
-        "algorithm": first["algorithm"],
+        **key_fields(first, result),
         "distribution": first.get("distribution"),
-        "distribution_version": first.get("distribution_version"),
-        "preset": first["preset"],
-        "budget_episodes": budget.get("episodes"),
-        "budget_steps": budget.get("steps"),
         "trained_episodes": _mean_count(members, "episodes"),
         "trained_steps": _mean_count(members, "steps"),
         "seeds": len(seeds),
@@ -222,15 +217,10 @@ def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "iqm": round(iqm, 6),
         "iqm_low": round(low, 6),
         "iqm_high": round(high, 6),
-        "trials": trials,
-        "robots": robots,
         "final_distance": round(float(np.mean([t["distance"] for _, _, r in members for t in r["trials"]])), 6),
         "episode_length": round(float(np.mean([t["length"] for _, _, r in members for t in r["trials"]])), 2),
         "wall_seconds": round(float(np.mean([_training_seconds(run, e) for run, e, _ in members])), 1),
         "hardware": first.get("machine") or first.get("platform"),
-        "config_sha256": config_sha256(first.get("config", {})),
-        "split_sha256": first.get("split_sha256"),
-        "bank_sha256": first.get("bank_sha256"),
         "git_commit": " ".join(commits),
         "date": max(str(e.get("finished_at", "")) for _, e, _ in members),
         "command": reproducing_command(first, seeds),

@@ -84,7 +84,8 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
     for algorithm, seeds in sorted(curves.items()):
         shared = sorted(set.intersection(*(set(curve) for curve in seeds)))
         values = np.array([[curve[x] for x in shared] for curve in seeds]) * scale
-        line = axes.plot(shared, values.mean(axis=0), label=f"{algorithm} ({len(seeds)} seeds)")[0]
+        count = f"{len(seeds)} seed" + "s" * (len(seeds) != 1)
+        line = axes.plot(shared, values.mean(axis=0), label=f"{algorithm} ({count})")[0]
         if len(seeds) > 1:
             axes.fill_between(shared, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
     which = "validation" if pool == "val" else f"zero-shot {pool}"
@@ -130,7 +131,7 @@ def zero_shot(runs: Path, split: str, out: Path) -> Path:
         axes.bar(positions, means, width, yerr=errors, capsize=3, label=algorithm)
     axes.set_xticks(np.arange(len(pools)), [pool.removeprefix("test:") for pool in pools])
     axes.set(xlabel="test pool (robot type)", ylabel=label, title=f"{split}: zero-shot, mean +- std over trials")
-    axes.legend()
+    axes.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))  # beside the bars, which reach the top
     axes.grid(axis="y", alpha=0.3)
     return _save(figure, out)
 

@@ -164,7 +164,7 @@ def _run(args: argparse.Namespace) -> None:
             seed=args.seed,
             out=Path(args.out),
             task=args.task,
-            device=args.device,
+            device=args.device or "auto",
             overrides=tuple(args.set),
             budget=budget,
         )
@@ -212,10 +212,12 @@ def _eval(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import get_algorithm
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
     from hcp_bench.runner.evaluation import check_evaluation, evaluation_env
-    from hcp_bench.runner.train import check_family, split_task
+    from hcp_bench.runner.train import HELD_OUT, check_family, split_task
 
     with reading_user_input():  # unknown algorithm or split, a missing or broken run directory
         if args.run_dir is not None:
+            if args.algo_seed != 0:
+                raise ValueError("--algo-seed is for a row built here: a trained run acts as its checkpoint says")
             algorithm, info = load_run(args.run_dir, device=args.device)
             if args.algo is not None and args.algo != info["algorithm"]:
                 raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
@@ -233,8 +235,9 @@ def _eval(args: argparse.Namespace) -> None:
             def factory(index: int = 0, cls=algorithm_class):
                 return evaluation_env(cls, split, pools_to_test(split)[0], task)
 
-            algorithm = algorithm_class(algorithm_class.preset("paper"), factory, seed=args.seed)
-        pools = args.pool.split(",") if args.pool else list(pools_to_test(split))
+            algorithm = algorithm_class(algorithm_class.preset("paper"), factory, seed=args.algo_seed)
+        tests = list(pools_to_test(split))
+        pools = [tests[0] if pool == HELD_OUT else pool for pool in _pool_list(args.pool)] or tests
         for pool in pools:
             check_evaluation(split, pool, args.trials, args.robots, args.hopper_steps)
     results = []  # what fails from here on is not the user's
@@ -570,7 +573,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="test pools (comma-separated, e.g. test:E; held-out: the split's own) also scored at every "
         "validation, for zero-shot curves",
     )
-    run.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
+    run.add_argument(
+        "--device", help="auto (CUDA where present), cpu or cuda; default: auto, and with --resume the run's own"
+    )
     run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
     run.set_defaults(run=_run, unset={name: run.get_default(name) for name in RUN_SETTINGS})
@@ -598,10 +603,18 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--task", help="the split's task, for splits with several (default: the run's task, or the split's only one)"
     )
-    evaluate.add_argument("--pool", help="pools, comma-separated (default: every test pool of the split)")
+    evaluate.add_argument(
+        "--pool", help="pools, comma-separated; held-out: the split's first test pool (default: every test pool)"
+    )
     evaluate.add_argument("--trials", type=int, default=10, help="trials per pool")
     evaluate.add_argument("--robots", type=int, default=100, help="robots per trial")
     evaluate.add_argument("--seed", type=_seed, default=0, help="first reset seed")
+    evaluate.add_argument(
+        "--algo-seed",
+        type=_seed,
+        default=0,
+        help="seed of a row built here (random's actions; `run --algo random --seed N` is --algo-seed N)",
+    )
     evaluate.add_argument("--hopper-steps", type=int, default=2048, help="steps of a hopper episode")
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")

@@ -213,6 +213,13 @@ def test_sample_refuses_no_robots_and_encode_names_a_broken_spec(tmp_path, capsy
     assert f"{spec}: Expecting property name" in capsys.readouterr().err
 
 
+def test_a_validation_larger_than_its_pool_is_refused_before_anything_is_written(tmp_path, capsys):
+    argv = ["run", "--algo", "ppo", "--split", "hopper", "--val-robots", "101", "--out", str(tmp_path / "runs")]
+    assert main(argv) == 2  # the hopper's val pool holds 100: a robot would count twice in one score
+    assert "pool val of split hopper holds 100 robots: a trial of 101 would repeat some" in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
+
+
 def test_an_algorithm_in_the_wrong_case_is_pointed_to_its_name(capsys):
     assert main(["run", "--algo", "HCP-E", "--split", "reacher-E"]) == 2
     assert "no algorithm 'HCP-E'; did you mean hcp-e" in capsys.readouterr().err

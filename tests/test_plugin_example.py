@@ -5,6 +5,8 @@ CI installs it (`pip install -e examples/plugin_sb3`, the README's test command)
 test is skipped.
 """
 
+import csv
+import json
 import subprocess
 import sys
 
@@ -35,6 +37,10 @@ def test_hcp_bench_trains_the_plugin_through_its_command_line(tmp_path):
     factory = training_env_factory(plugin, "reacher-E", "reacher")
     restored = plugin.load(checkpoint, factory)
     assert restored.model.num_timesteps == 450  # 50 gradient steps after the 400 of warm-up
+    evaluation = json.loads((checkpoint.parent / "evaluation.json").read_text())  # it keeps no counters:
+    assert (evaluation["steps"], evaluation["episodes"]) == (450, 2)  # the budget's, and its progress's
+    with (checkpoint.parent / "progress.csv").open() as stream:
+        assert [row["episodes"] for row in csv.DictReader(stream)][-1] == "2"
     env = factory(0)
     observation, _ = env.reset(seed=0)
     assert gymnasium.spaces.Box(-1, 1, (7,)).contains(restored.act(observation))

@@ -220,11 +220,19 @@ def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "final_distance": round(float(np.mean([t["distance"] for _, _, r in members for t in r["trials"]])), 6),
         "episode_length": round(float(np.mean([t["length"] for _, _, r in members for t in r["trials"]])), 2),
         "wall_seconds": round(float(np.mean([_training_seconds(run, e) for run, e, _ in members])), 1),
-        "hardware": first.get("machine") or first.get("platform"),
+        "hardware": "; ".join(dict.fromkeys(machine for run, _, _ in members for machine in run_machines(run))),
         "git_commit": " ".join(commits),
         "date": max(str(e.get("finished_at", "")) for _, e, _ in members),
         "command": reproducing_command(first, seeds),
     }
+
+
+def run_machines(run: dict[str, Any]) -> list[str]:
+    """The machines a run trained on: the one it started on and each it was resumed on (resumes
+    record theirs from 2026-12-17 on)."""
+    started = run.get("machine") or run.get("platform")
+    resumed = [resume.get("machine") for resume in run.get("resumes", ())]
+    return [str(machine) for machine in (started, *resumed) if machine]
 
 
 def run_commits(run: dict[str, Any]) -> list[Any]:

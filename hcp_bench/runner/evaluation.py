@@ -92,9 +92,13 @@ def _check_counts(trials: int, robots: int) -> None:
 
 
 def trial_robots(split: str, pool: str, trials: int, robots: int) -> list[tuple[str, ...]]:
-    """The robot ids of each trial: consecutive blocks of the pool's frozen order."""
+    """The robot ids of each trial: consecutive blocks of the pool's frozen order (round again
+    where the pool holds fewer than trials x robots; a ValueError where one trial would hold a
+    robot twice)."""
     _check_counts(trials, robots)
     ids = [spec.robot_id for spec in load_split(split).robots(pool)]
+    if robots > len(ids):
+        raise ValueError(f"pool {pool} of split {split} holds {len(ids)} robots: a trial of {robots} would repeat some")
     return [tuple(ids[(k * robots + j) % len(ids)] for j in range(robots)) for k in range(trials)]
 
 

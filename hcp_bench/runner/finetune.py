@@ -38,6 +38,7 @@ from hcp_bench.runner.train import (
     VALIDATION_HOPPER_STEPS,
     CannotRun,
     counted,
+    file_sha256,
     git_commit,
     info_of,
     pool_file_name,
@@ -141,6 +142,12 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
     if not (directory / "finetune.json").exists():  # loaded here to refuse before anything is written
         pretrained = _load_onto_pool(algorithm_class, checkpoint, factory, device)
     plan = _plan(directory, info, request, schedule, pretrained)
+    begun = "pretrained" in arms  # it goes on from its own checkpoint, else from the run's
+    if pretrained is None and not begun and plan.get("checkpoint_sha256") not in (None, file_sha256(checkpoint)):
+        raise ValueError(  # its arm would load a later policy against the counts it started from
+            f"{request.run}'s checkpoint has changed since {directory} began (the run went on): "
+            "remove that folder to fine-tune the run as it is now"
+        )
     return FinetunePlan(request, info, algorithm_class, factory, device, schedule, plan["start"], pretrained, arms)
 
 
@@ -212,6 +219,7 @@ def _plan(directory: Path, info: dict, request: FinetuneRequest, schedule: dict,
         "seed": info["seed"],
         "schedule": schedule,
         "start": {unit: counted(pretrained, unit) or 0 for unit in ("episodes", "steps")},
+        "checkpoint_sha256": file_sha256(Path(request.run) / "checkpoint.pt"),
         "score_seed": SCORE_SEED,
         "git_commit": git_commit(),
         "command": " ".join(sys.argv),
@@ -225,7 +233,7 @@ def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, sch
     """Trains one arm to the budget from its last row, scoring and saving at every row."""
     unit, budget, every = schedule["unit"], schedule["budget"], schedule["every"]
 
-    def since_start(name: str, fallback: int) -> int:
+    def since_start(name: str, fallback: int | str) -> int | str:
         value = counted(algorithm, name)
         return value - start[name] if value is not None else fallback
 
@@ -244,7 +252,7 @@ def _train_arm(algorithm: Algorithm, arm: str, directory: Path, start: dict, sch
         rows.append(
             {
                 unit: done,
-                other: since_start(other, 0),
+                other: since_start(other, ""),  # blank: a plug-in that counts the budget's unit only
                 "wall_seconds": f"{time.perf_counter() - started:.1f}",
                 "score": f"{result.mean:.6g}",
                 "metric": result.metric,

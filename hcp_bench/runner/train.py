@@ -228,6 +228,7 @@ def plan_run(request: RunRequest) -> RunPlan:
         request = dataclasses.replace(request, protocol=request.sizes.with_changes(zero_shot_pools=resolved))
     task = split_task(request.split, request.task)
     check_family(algorithm_class, task)
+    check_trial_sizes(request.split, request.sizes)
     resolve_device(request.device)  # a device this machine lacks, before anything is written
     if request.seed < 0:
         raise ValueError(f"--seed {request.seed}: expected a seed of 0 or more")
@@ -240,6 +241,17 @@ def default_budget(algorithm_class: type[Algorithm], preset: str, task: str) -> 
     """What a run trains for without --episodes or --steps: the preset's budget on the task, or
     REFERENCE_BUDGET for an algorithm that does not learn."""
     return preset_budget(preset, task) if algorithm_class.learns else REFERENCE_BUDGET
+
+
+def check_trial_sizes(split: str, sizes: Protocol) -> None:
+    """A ValueError where a validation or test trial would hold more robots than its pool (a
+    robot twice in one score), before anything is trained."""
+    from hcp_bench.runner.evaluation import pools_to_test, trial_robots
+
+    for pool in ("val", *sizes.zero_shot_pools):
+        trial_robots(split, pool, 1, sizes.val_robots)
+    for pool in pools_to_test(split):
+        trial_robots(split, pool, 1, sizes.test_robots)
 
 
 def check_family(algorithm_class: type[Algorithm], task: str) -> None:
@@ -341,7 +353,7 @@ def save_checkpoint(algorithm: Algorithm, directory: Path, unit: str, done: int)
     path = directory / "checkpoint.pt"
     algorithm.save(path)
     if algorithm.learns and counted(algorithm, unit) is None:
-        write_json(directory / CHECKPOINT_COUNT, {unit: done, "checkpoint_sha256": _file_sha256(path)})
+        write_json(directory / CHECKPOINT_COUNT, {unit: done, "checkpoint_sha256": file_sha256(path)})
 
 
 def recorded_count(directory: Path) -> dict[str, int]:
@@ -352,12 +364,12 @@ def recorded_count(directory: Path) -> dict[str, int]:
     if not path.is_file() or not (directory / "checkpoint.pt").is_file():
         return {}
     record = read_json(path)
-    if record.get("checkpoint_sha256") != _file_sha256(directory / "checkpoint.pt"):
+    if record.get("checkpoint_sha256") != file_sha256(directory / "checkpoint.pt"):
         return {}
     return {unit: int(record[unit]) for unit in ("episodes", "steps") if unit in record}
 
 
-def _file_sha256(path: Path) -> str:
+def file_sha256(path: Path) -> str:
     import hashlib
 
     digest = hashlib.sha256()
@@ -373,17 +385,22 @@ def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool
     episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
     # the curve agrees with the checkpoint from here on
     write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
-    record_resume(run.directory, counts)
+    record_resume(run.directory, counts, run.plan.request.device)
     report(f"resuming {run.directory} at episode {episodes}, step {steps}")
     return _continue(run.algorithm, run.plan, run.directory, run.rows, report, bar)
 
 
-def record_resume(directory: Path, counts: dict[str, int]) -> None:
-    """Appends this resume (the counts it goes on from, the commit and command that go on, the
-    time) to `run.json`'s `resumes`: a run resumed across commits names every one of them."""
+def record_resume(directory: Path, counts: dict[str, int], device: str = "auto") -> None:
+    """Appends this resume (the counts it goes on from, the requested and resolved device, the
+    machine, the commit and command that go on, the time) to `run.json`'s `resumes`: a run
+    resumed across commits or machines names every one of them."""
     info = info_of(directory)
+    resolved = resolve_device(device)
     resume = {
         **counts,
+        "requested_device": device,
+        "device": resolved,
+        "machine": _machine(resolved),
         "git_commit": git_commit(),
         "command": " ".join(sys.argv),
         "at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -411,8 +428,25 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         report = progress_bar.write  # lines above the bar
     recent: list[float] = []
     line_due = _every(PLAIN_PROGRESS_SECONDS)
+    reported: dict[str, int] = {}  # the last progress's counts
+
+    def trained(of: str) -> int | None:
+        """Episodes or steps trained so far: the algorithm's own count, else the budget's (`done`)
+        or its last progress's; None where a plug-in keeps neither (not 0: it did train)."""
+        own = counted(algorithm, of)
+        if own is not None:
+            return own
+        if of == unit:
+            return done
+        if not algorithm.learns:
+            return 0
+        if of in reported:
+            return reported[of]
+        last = rows[-1].get(of) if rows else None
+        return int(last) if last not in (None, "") else None
 
     def on_progress(update: Progress) -> None:
+        reported.update(episodes=int(update.episodes), steps=int(update.steps))
         count = update.steps if by_steps else update.episodes
         progress_bar.update(count - progress_bar.n)
         score = update.metrics.get("success", update.metrics.get("return"))
@@ -445,8 +479,8 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         wall = time.perf_counter() - started
         rows.append(
             {
-                "episodes": done if unit == "episodes" else getattr(algorithm, "episodes", 0),
-                "steps": done if unit == "steps" else getattr(algorithm, "steps", 0),
+                "episodes": _blank_if_none(trained("episodes")),
+                "steps": _blank_if_none(trained("steps")),
                 "wall_seconds": f"{wall:.1f}",
                 "val_score": f"{validation.mean:.6g}",
                 "val_metric": validation.metric,
@@ -472,8 +506,8 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         directory / "evaluation.json",
         {
             "algorithm": request.algorithm,
-            "episodes": getattr(algorithm, "episodes", 0),
-            "steps": getattr(algorithm, "steps", 0),
+            "episodes": trained("episodes"),
+            "steps": trained("steps"),
             "training_seconds": training_seconds,
             "finished_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "results": [r.to_dict() for r in results],
@@ -594,6 +628,10 @@ def _every(seconds: float) -> Callable[[], bool]:
     return due
 
 
+def _blank_if_none(value: int | None) -> int | str:
+    return "" if value is None else value
+
+
 def counted(algorithm: Algorithm, unit: str) -> int | None:
     """The algorithm's own count of `unit` (episodes or steps), if it keeps one (ours do; a
     plug-in need not)."""
@@ -655,8 +693,8 @@ def read_progress(directory: Path) -> list[dict[str, str]]:
     except (ValueError, csv.Error) as error:  # not text (UnicodeDecodeError), not CSV
         raise BrokenFile(f"{path} is not a CSV file ({type(error).__name__}: {error})") from error
     for line, row in enumerate(rows, start=2):
-        try:
-            int(row["episodes"]), int(row["steps"]), float(row["wall_seconds"])
+        try:  # a count may be blank: a plug-in that reports one unit only
+            [int(row[unit]) for unit in ("episodes", "steps") if row[unit] != ""], float(row["wall_seconds"])
         except (KeyError, TypeError, ValueError) as error:
             problem = f"{type(error).__name__}: {error}"
             raise BrokenFile(f"{path} line {line} is not a row hcp-bench wrote ({problem})") from None
@@ -738,7 +776,7 @@ def _machine(device: str) -> str:
     if device.startswith("cuda"):
         import torch
 
-        text += f", {torch.cuda.get_device_name()}"
+        text += f", {torch.cuda.get_device_name(torch.device(device))}"
     return text
 
 

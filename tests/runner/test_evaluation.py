@@ -23,6 +23,10 @@ def test_trials_are_consecutive_blocks_of_the_pool_and_wrap_round_a_small_one():
     assert wrapped[2][0] == ids[(2 * (len(ids) // 2 + 1)) % len(ids)]
     with pytest.raises(ValueError, match="at least 1"):
         trial_robots("reacher-E", "test:E", trials=0, robots=10)
+    damping = trial_robots("damping-stress", "test:damping-30-40", trials=10, robots=100)
+    assert len(set(damping)) == 1 and len(set(damping[0])) == 100  # its 100 robots, ten times
+    with pytest.raises(ValueError, match="holds 100 robots: a trial of 101 would repeat some"):
+        trial_robots("damping-stress", "test:damping-30-40", trials=1, robots=101)
 
 
 class _Recording:
@@ -104,6 +108,22 @@ def test_eval_reports_bad_input_in_one_line(argv, message, capsys):
     assert main(argv) == 2
     error = capsys.readouterr().err
     assert message in error and "Traceback" not in error
+
+
+def test_eval_reproduces_a_random_rows_run_of_another_seed(tmp_path, capsys):
+    argv = ["run", "--algo", "random", "--split", "hopper", "--seed", "3", "--steps", "1", "--out", str(tmp_path)]
+    assert main(argv) == 0  # smoke: one trial of two robots per pool, reset seeds from 0
+    (row,) = json.loads((tmp_path / "random-hopper-seed3" / "evaluation.json").read_text())["results"]
+    capsys.readouterr()
+    argv = ["eval", "--algo", "random", "--split", "hopper", "--pool", "held-out", "--trials", "1", "--robots", "2"]
+    assert main([*argv, "--algo-seed", "3", "--json"]) == 0
+    (again,) = json.loads(capsys.readouterr().out)["results"]
+    assert again["pool"] == row["pool"] == "test:hopper"
+    assert again["trials"] == row["trials"]  # the same robots, starts and actions: the same returns
+    assert main([*argv, "--algo-seed", "4", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["results"][0]["trials"] != row["trials"]
+    assert main(["eval", "--run", str(tmp_path / "random-hopper-seed3"), "--algo-seed", "3"]) == 2
+    assert "--algo-seed is for a row built here" in capsys.readouterr().err
 
 
 def test_eval_refuses_a_run_of_another_algorithm(tmp_path, capsys):

@@ -72,6 +72,29 @@ def test_an_interrupted_arm_continues_from_its_checkpoint(trained, monkeypatch):
         finetune(FinetuneRequest(run=trained, pool="test:A", budget=6, every=2, robots=1), report=lambda line: None)
 
 
+def test_a_run_that_went_on_before_its_arm_began_is_refused(trained, monkeypatch):
+    import hcp_bench.runner.finetune as module
+
+    def stopped(*args, **kwargs):
+        raise KeyboardInterrupt  # killed while scoring the first row, before the arm's checkpoint
+
+    request = FinetuneRequest(run=trained, pool="test:C", budget=2, every=2, robots=1, scratch=False)
+    monkeypatch.setattr(module, "evaluate_pool", stopped)
+    with pytest.raises(KeyboardInterrupt):
+        finetune(request, report=lambda line: None)
+    monkeypatch.undo()
+    checkpoint = trained / "checkpoint.pt"
+    saved = checkpoint.read_bytes()
+    try:
+        checkpoint.write_bytes(saved + b"as if resumed")  # finetune.json's start no longer holds
+        with pytest.raises(ValueError, match="checkpoint has changed since"):
+            finetune(request, report=lambda line: None)
+    finally:
+        checkpoint.write_bytes(saved)
+    finetune(request, report=lambda line: None)  # as it was: it goes on
+    assert [row["episodes"] for row in read_progress(request.directory / "pretrained")] == ["0", "2"]
+
+
 def test_a_broken_arm_checkpoint_is_one_line_and_left_as_it_was(trained, capsys):
     argv = ["finetune", "--run", str(trained), "--pool", "test:B", "--episodes", "2", "--robots", "1", "--no-scratch"]
     assert main(argv) == 0

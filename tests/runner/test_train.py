@@ -286,6 +286,20 @@ def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, 
     assert "resuming" in capsys.readouterr().out
 
 
+def test_a_run_resumes_on_the_device_it_was_started_with_and_records_it(tmp_path, monkeypatch):
+    import torch
+
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--device", "cpu"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()  # as if killed in its final test
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)  # `auto` would now pick CUDA
+    assert main(["run", "--resume", str(directory)]) == 0  # on the CPU it asked for
+    (resume,) = json.loads((directory / "run.json").read_text())["resumes"]
+    assert (resume["requested_device"], resume["device"]) == ("cpu", "cpu")
+    assert resume["machine"] == json.loads((directory / "run.json").read_text())["machine"]
+
+
 def test_without_its_own_counts_a_run_resumes_from_the_count_recorded_with_its_checkpoint(tmp_path, monkeypatch):
     """A plug-in that keeps no `episodes`/`steps` (as SB3's does not): `checkpoint-count.json`
     says which row the checkpoint belongs to."""

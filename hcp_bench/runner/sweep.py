@@ -213,9 +213,9 @@ def check_sweep_options(
     if retries < 0:
         raise ValueError(f"retries: expected 0 or more, got {retries}")
     for option, folder in (("out", out), ("boards", boards)):
-        file = next((path for path in (folder, *folder.parents) if path.exists()), None) if folder else None
-        if file is not None and not file.is_dir():
-            raise ValueError(f"{option} {folder}: {file} is a file, not a folder")
+        existing = next((path for path in (folder, *folder.parents) if path.exists()), None) if folder else None
+        if existing is not None and not existing.is_dir():  # the folder itself, or one it would be made in
+            raise ValueError(f"{option} {folder}: {existing} is a file, not a folder")
     if address and backend != "ray":
         raise ValueError(f"address {address!r} is a Ray cluster's: it needs --backend ray")
     if backend == "ray":

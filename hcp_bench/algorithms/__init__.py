@@ -3,7 +3,7 @@
 Nothing here imports torch or PyBullet: checkpoints import torch when they are written or read.
 """
 
-from hcp_bench.algorithms.protocol import ADAPT_MODES, Agent, Algorithm, Budget, NoConfig, Progress
+from hcp_bench.algorithms.protocol import ADAPT_MODES, Agent, Algorithm, Budget, NoConfig, Progress, UnsupportedEnv
 from hcp_bench.algorithms.registry import GROUP, algorithm_table, get_algorithm, registrations
 
 __all__ = [
@@ -14,6 +14,7 @@ __all__ = [
     "Budget",
     "NoConfig",
     "Progress",
+    "UnsupportedEnv",
     "algorithm_table",
     "get_algorithm",
     "registrations",

@@ -81,6 +81,12 @@ Callback = Callable[[Progress], bool | None]
 """Called with the progress; returning True stops training early."""
 
 
+class UnsupportedEnv(ValueError):
+    """Raised by an algorithm's constructor for an env it cannot act on (DDPG+HER without a
+    goal): `hcp-bench run` reports it in one line before it writes anything. Any other error
+    from the constructor is a bug and keeps its traceback."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class NoConfig:
     """The config of an algorithm that has nothing to configure."""
@@ -98,8 +104,9 @@ class Algorithm(ABC):
     families: ClassVar[tuple[str, ...]] = ("manipulator", "hopper")
     """The robot families whose tasks it can act on (`hcp_bench.envs.tasks`: the manipulator
     tasks, reacher and peg insertion, and the hopper); a run or evaluation on another is refused
-    while its input is checked. An algorithm may also refuse an env when it is built (DDPG+HER
-    needs a goal env), which `hcp-bench run` reports before it writes anything."""
+    while its input is checked. An algorithm may also refuse an env when it is built by raising
+    `UnsupportedEnv` (DDPG+HER needs a goal env), which `hcp-bench run` reports before it
+    writes anything."""
     learns: ClassVar[bool] = True
     """False for the reference rows (oracle, zero-action, random): evaluated without training."""
     repeatable: ClassVar[bool] = False

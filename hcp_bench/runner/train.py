@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from hcp_bench.algorithms import Algorithm, Budget, Progress, get_algorithm
+from hcp_bench.algorithms import Algorithm, Budget, Progress, UnsupportedEnv, get_algorithm
 from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import UNCHECKED, get_task
@@ -292,7 +292,7 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
     device = resolve_device(request.device)
     try:
         algorithm = plan.algorithm_class(plan.config, factory, seed=request.seed, device=device)
-    except ValueError as error:  # the algorithm refuses the task's env (DDPG+HER on the hopper)
+    except UnsupportedEnv as error:  # the algorithm refuses the task's env (DDPG+HER on the hopper)
         raise CannotRun(f"{request.algorithm} cannot train on {plan.task}: {error}") from error
     write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
     return _continue(algorithm, plan, directory, [], report, bar)

@@ -93,6 +93,41 @@ def test_a_library_error_while_a_run_resumes_keeps_its_traceback(tmp_path, monke
         main(["run", "--resume", str(directory)])
 
 
+def test_only_an_env_the_algorithm_refuses_is_one_line_a_bug_in_its_constructor_is_not(tmp_path):
+    """`UnsupportedEnv` from the constructor becomes CannotRun (exit 2, one line); any other
+    ValueError there is a bug and reaches the user with its traceback. Neither writes a run."""
+    import dataclasses
+
+    from hcp_bench.algorithms import UnsupportedEnv
+    from hcp_bench.runner import RunRequest, plan_run, run_training
+    from hcp_bench.runner.train import CannotRun
+
+    def refusing(error):
+        class Refusing(Algorithm):
+            name = "refusing"
+            conditions_on = "test"
+            learns = False
+
+            def __init__(self, *args, **kwargs):
+                raise error
+
+            def train(self, budget, callback=None): ...
+
+            def act(self, observation): ...
+
+        return Refusing
+
+    plan = plan_run(RunRequest(algorithm="zero-action", split="reacher-E", out=tmp_path))
+    refused = dataclasses.replace(plan, algorithm_class=refusing(UnsupportedEnv("needs a goal env")))
+    with pytest.raises(CannotRun, match="zero-action cannot train on reacher: needs a goal env"):
+        run_training(refused)
+    buggy = dataclasses.replace(plan, algorithm_class=refusing(ValueError("a bug in the constructor")))
+    with pytest.raises(ValueError, match="a bug in the constructor") as raised:
+        run_training(buggy)
+    assert not isinstance(raised.value, CannotRun)
+    assert not any(tmp_path.rglob("run.json"))
+
+
 def test_eval_every_counts_in_the_unit_of_the_presets_budget(tmp_path, monkeypatch):
     """On the hopper `cpu` trains for steps, so --eval-every counts steps there."""
     planned = []

@@ -27,7 +27,7 @@ from hcp_baselines.common.embedding import LearnedVectors, RobotEmbedding, pool_
 from hcp_baselines.common.her import Episode, ReplayBuffer, her_transitions
 from hcp_baselines.common.networks import Actor, Critic
 from hcp_baselines.ddpg_her import update
-from hcp_bench.algorithms import Algorithm, Budget, Progress
+from hcp_bench.algorithms import Algorithm, Budget, Progress, UnsupportedEnv
 from hcp_bench.algorithms.config import check_fields
 
 
@@ -101,7 +101,7 @@ class DdpgHer(Algorithm):
         spaces = self.env.observation_space
         if not isinstance(spaces, gymnasium.spaces.Dict) or "desired_goal" not in spaces.spaces:
             self.env.close()
-            raise ValueError(
+            raise UnsupportedEnv(
                 f"{self.name} needs a goal env (a Dict observation with desired_goal), as the "
                 "manipulator tasks are; for the hopper use ppo"
             )

@@ -16,7 +16,10 @@ from typing import Any
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """A temporary path beside `path` to write to; renamed onto `path` when the block ends.
 
-    If the block raises, `path` keeps what it had and the temporary file is removed.
+    If the block raises, `path` keeps what it had and the temporary file is removed. The
+    temporary file reaches the disk before the rename and the rename before the block returns,
+    so a machine that goes down (not only a killed process) leaves the old file or the new one,
+    never an empty one.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -25,10 +28,26 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     try:
         yield Path(temporary)
         os.chmod(temporary, 0o666 & ~_umask())  # as open() would make it: mkstemp's is private
+        _sync(temporary)
         os.replace(temporary, path)
+        _sync(path.parent)
     finally:
         if os.path.exists(temporary):
             os.remove(temporary)
+
+
+def _sync(path: str | os.PathLike) -> None:
+    """Flushes a file's data, or a folder's entries, to the disk (where the system can)."""
+    try:
+        handle = os.open(path, os.O_RDONLY)
+    except OSError:  # a folder cannot be opened on Windows
+        return
+    try:
+        os.fsync(handle)
+    except OSError:  # some file systems cannot sync a folder
+        pass
+    finally:
+        os.close(handle)
 
 
 def _umask() -> int:

@@ -21,3 +21,33 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
             temporary.write_text("half")
             raise RuntimeError("interrupted")
     assert path.read_text() == "old" and list(tmp_path.iterdir()) == [path]
+
+
+def test_the_new_file_reaches_the_disk_before_it_replaces_the_old_and_the_rename_after(tmp_path, monkeypatch):
+    """So that a machine going down mid-run leaves the old file or the new one, not an empty
+    one (a rename can reach the disk before the data it names)."""
+    import os
+
+    from hcp_bench import files
+
+    if not os.path.isdir("/proc/self/fd"):
+        pytest.skip("names a file handle through /proc")
+    events = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(handle):
+        target = os.readlink(f"/proc/self/fd/{handle}")
+        events.append(("sync", "folder" if os.path.isdir(target) else open(target).read()))
+        real_fsync(handle)
+
+    def replace(source, destination):
+        events.append(("replace", os.path.basename(destination)))
+        real_replace(source, destination)
+
+    monkeypatch.setattr(files.os, "fsync", fsync)
+    monkeypatch.setattr(files.os, "replace", replace)
+    path = tmp_path / "run.json"
+    with atomic_path(path) as temporary:
+        temporary.write_text("new")
+    assert events == [("sync", "new"), ("replace", "run.json"), ("sync", "folder")]
+    assert path.read_text() == "new"

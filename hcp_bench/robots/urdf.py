@@ -6,6 +6,7 @@ import functools
 import hashlib
 import io
 import os
+import re
 import tempfile
 from contextlib import redirect_stderr
 from pathlib import Path
@@ -59,9 +60,27 @@ def render_urdf(spec: RobotSpec, tool: str = "gripper", armature: bool = True) -
     link `JOINT_rotor` (inertia I_a / N^2 about the joint axis, N = `ARMATURE_GEAR_RATIO`)
     that `hcp_bench.sim.load_robot` gears to the joint. Joint damping and friction are not in
     the text (PyBullet ignores URDF `<dynamics>`): `load_robot` applies them.
-    `armature=False` renders the robot without rotors, for Pinocchio (set `model.armature`).
+    `armature=False` renders the robot without rotors, for Pinocchio (set `model.armature`):
+    the text xacro gives with every armature 0, cut out of the rendered robot instead of
+    rendered again (loading a new robot needs both, and xacro is most of a load).
     """
-    return _render(spec.type.template, tuple(sorted(template_arguments(spec, tool, armature).items())))
+    text = _render(spec.type.template, tuple(sorted(template_arguments(spec, tool).items())))
+    return text if armature else without_rotors(text)
+
+
+_ROTOR_ELEMENTS = re.compile(
+    r"\n[ \t]*<joint name=\"[^\"]*_rotor\" type=\"continuous\">.*?</joint>"
+    r"|\n[ \t]*<link name=\"[^\"]*_rotor\">.*?</link>",
+    re.DOTALL,
+)
+
+
+def without_rotors(text: str) -> str:
+    """Rendered URDF text less its armature rotors: each `JOINT_rotor` joint and link, which
+    `parts.xacro`'s `armature_rotor` writes after the joint it gears to, and only where a
+    joint's armature is above 0, so the rest is what xacro writes with every armature 0 (a
+    test holds the two equal, byte for byte, on every type)."""
+    return _ROTOR_ELEMENTS.sub("", text)
 
 
 @functools.lru_cache(maxsize=256)

@@ -84,6 +84,17 @@ def test_each_actuated_joint_gets_a_geared_rotor_with_its_armature():
     assert "_rotor" not in render_urdf(spec, armature=False)
 
 
+@pytest.mark.parametrize("spec,tool", list(_robots()), ids=lambda v: getattr(v, "robot_id", v))
+def test_the_robot_without_rotors_is_what_xacro_renders_with_every_armature_zero(spec, tool):
+    """`render_urdf(armature=False)` cuts the rotors out of the rendered robot instead of
+    running xacro again: the text must be xacro's own, byte for byte."""
+    from hcp_bench.robots.urdf import _run_xacro, template_arguments
+
+    arguments = tuple(sorted(template_arguments(spec, tool, armature=False).items()))
+    assert "_rotor" in render_urdf(spec, tool)  # every sampled robot has armature to cut
+    assert render_urdf(spec, tool, armature=False) == _run_xacro(spec.type.template, arguments)
+
+
 def test_rendering_is_deterministic_and_files_are_named_by_content(tmp_path):
     a, b = sample_robots("E", 2, seed=0)
     assert render_urdf(a) == render_urdf(a)

@@ -209,7 +209,7 @@ def _show_bar(args: argparse.Namespace) -> bool:
 
 
 def _eval(args: argparse.Namespace) -> None:
-    from hcp_bench.algorithms import get_algorithm
+    from hcp_bench.algorithms import construct, get_algorithm
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
     from hcp_bench.runner.evaluation import check_evaluation, evaluation_env
     from hcp_bench.runner.train import HELD_OUT, check_family, split_task
@@ -235,7 +235,7 @@ def _eval(args: argparse.Namespace) -> None:
             def factory(index: int = 0, cls=algorithm_class):
                 return evaluation_env(cls, split, pools_to_test(split)[0], task)
 
-            algorithm = algorithm_class(algorithm_class.preset("paper"), factory, seed=args.algo_seed)
+            algorithm = construct(algorithm_class, algorithm_class.preset("paper"), factory, seed=args.algo_seed)
         tests = list(pools_to_test(split))
         pools = [tests[0] if pool == HELD_OUT else pool for pool in _pool_list(args.pool)] or tests
         for pool in pools:

@@ -3,7 +3,17 @@
 Nothing here imports torch or PyBullet: checkpoints import torch when they are written or read.
 """
 
-from hcp_bench.algorithms.protocol import ADAPT_MODES, Agent, Algorithm, Budget, NoConfig, Progress, UnsupportedEnv
+from hcp_bench.algorithms.protocol import (
+    ADAPT_MODES,
+    Agent,
+    Algorithm,
+    AlgorithmError,
+    Budget,
+    NoConfig,
+    Progress,
+    UnsupportedEnv,
+    construct,
+)
 from hcp_bench.algorithms.registry import GROUP, algorithm_table, get_algorithm, registrations
 
 __all__ = [
@@ -11,10 +21,12 @@ __all__ = [
     "GROUP",
     "Agent",
     "Algorithm",
+    "AlgorithmError",
     "Budget",
     "NoConfig",
     "Progress",
     "UnsupportedEnv",
+    "construct",
     "algorithm_table",
     "get_algorithm",
     "registrations",

@@ -87,6 +87,23 @@ class UnsupportedEnv(ValueError):
     from the constructor is a bug and keeps its traceback."""
 
 
+class AlgorithmError(RuntimeError):
+    """An algorithm's constructor failed with an error that is not `UnsupportedEnv`: a bug in
+    the algorithm, raised from the original error (whose traceback it keeps), so that the input
+    checks of the command line around a build do not report it as the user's."""
+
+
+def construct(cls: type[Algorithm], config: Any, env_factory: EnvFactory, *, seed: int = 0, device: str = "cpu"):
+    """`cls(config, env_factory, seed=seed, device=device)`, with a ValueError or
+    FileNotFoundError other than `UnsupportedEnv` raised as `AlgorithmError`."""
+    try:
+        return cls(config, env_factory, seed=seed, device=device)
+    except UnsupportedEnv:
+        raise
+    except (ValueError, FileNotFoundError) as error:
+        raise AlgorithmError(f"{cls.name}: building it failed ({type(error).__name__}: {error})") from error
+
+
 @dataclass(frozen=True, kw_only=True)
 class NoConfig:
     """The config of an algorithm that has nothing to configure."""
@@ -172,6 +189,7 @@ class Algorithm(ABC):
         from hcp_bench.algorithms.checkpoint import read_checkpoint
 
         checkpoint = read_checkpoint(path, cls.name)
-        algorithm = cls(cls.Config(**checkpoint["config"]), env_factory, seed=checkpoint["seed"], device=device)
+        config = cls.Config(**checkpoint["config"])
+        algorithm = construct(cls, config, env_factory, seed=checkpoint["seed"], device=device)
         algorithm.load_state_dict(checkpoint["state"])
         return algorithm

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hcp_bench.algorithms import Algorithm, get_algorithm
+from hcp_bench.algorithms import Algorithm, construct, get_algorithm
 from hcp_bench.runner.evaluation import evaluate_pool
 from hcp_bench.runner.train import (
     VALIDATION_HOPPER_STEPS,
@@ -170,7 +170,7 @@ def run_finetune(plan: FinetunePlan, report: Callable[[str], None] = print) -> P
 
     def fresh() -> Algorithm:
         config = algorithm_class.Config(**info["config"])
-        return algorithm_class(config, factory, seed=int(info["seed"]), device=device)
+        return construct(algorithm_class, config, factory, seed=int(info["seed"]), device=device)
 
     for arm in ARMS[: 2 if request.scratch else 1]:
         arm_directory = request.directory / arm

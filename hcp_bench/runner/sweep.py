@@ -120,7 +120,7 @@ def check_existing_run(request: RunRequest) -> None:
 
 def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
     """Runs, resumes or skips `request`'s run; retried from its checkpoint on failure."""
-    from hcp_bench.runner.train import resume, run_training
+    from hcp_bench.runner.train import CannotRun, resume, run_training
 
     directory = request.directory
     log = _Log(directory / "sweep.log")
@@ -133,6 +133,9 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
             else:
                 run_training(request, report=log)
             return {"directory": str(directory), "status": "finished", "attempts": attempt + 1}
+        except CannotRun as error:  # the algorithm refuses the task: another try would too
+            log(f"cannot run: {error}")
+            return failed_outcome(request, f"{type(error).__name__}: {error}")
         except Exception as error:  # noqa: BLE001 - any failure is retried from the checkpoint, then reported
             log(f"attempt {attempt + 1} failed: {type(error).__name__}: {error}")
             if attempt == retries:

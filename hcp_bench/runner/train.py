@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from hcp_bench.algorithms import Algorithm, Budget, Progress, UnsupportedEnv, get_algorithm
+from hcp_bench.algorithms import Algorithm, Budget, Progress, UnsupportedEnv, construct, get_algorithm
 from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import UNCHECKED, get_task
@@ -291,7 +291,7 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
     factory = training_env_factory(plan.algorithm_class, request.split, plan.task)
     device = resolve_device(request.device)
     try:
-        algorithm = plan.algorithm_class(plan.config, factory, seed=request.seed, device=device)
+        algorithm = construct(plan.algorithm_class, plan.config, factory, seed=request.seed, device=device)
     except UnsupportedEnv as error:  # the algorithm refuses the task's env (DDPG+HER on the hopper)
         raise CannotRun(f"{request.algorithm} cannot train on {plan.task}: {error}") from error
     write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
@@ -333,9 +333,8 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
         algorithm, _ = load_run(directory, device=plan.request.device)
     else:
         factory = training_env_factory(plan.algorithm_class, plan.request.split, plan.task)
-        algorithm = plan.algorithm_class(
-            plan.config, factory, seed=plan.request.seed, device=resolve_device(plan.request.device)
-        )
+        device = resolve_device(plan.request.device)
+        algorithm = construct(plan.algorithm_class, plan.config, factory, seed=plan.request.seed, device=device)
     counts = _counts(algorithm) or recorded_count(directory)
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
     if plan.algorithm_class.learns and not (directory / "checkpoint.pt").exists():
@@ -722,7 +721,7 @@ def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, di
     if not checkpoint.is_file():
         if algorithm_class.learns:
             raise FileNotFoundError(f"{directory} has no checkpoint.pt yet (the run stopped before its first row)")
-        return algorithm_class(algorithm_class.preset(info["preset"]), factory, seed=int(info["seed"])), info
+        return construct(algorithm_class, algorithm_class.preset(info["preset"]), factory, seed=int(info["seed"])), info
     return algorithm_class.load(checkpoint, factory, device=device), info
 
 

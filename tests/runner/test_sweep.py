@@ -212,7 +212,8 @@ def test_a_local_worker_that_dies_breaks_no_sweep(tmp_path):
 
 def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     """Beside the two trials, a run that cannot work (DDPG+HER needs a goal env; the hopper is
-    none) fails on every try: it is reported as failed, and the others are gathered."""
+    none) fails at once, without a retry that would fail the same way: it is reported as
+    failed, and the others are gathered."""
     pytest.importorskip("ray")
     runs, boards = tmp_path / "runs", tmp_path / "boards"
     requests = sweep_requests(["zero-action"], ["hopper"], [0, 1], budget=Budget(steps=1), out=runs)
@@ -220,6 +221,9 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     outcomes = sweep_module.sweep(requests, backend="ray", workers=2, boards=boards, report=lambda line: None)
     assert [outcome["status"] for outcome in outcomes] == ["finished", "finished", "failed"]
     assert "cannot train on hopper" in outcomes[2]["error"]
+    log = (requests[2].directory / "sweep.log").read_text()
+    assert log.startswith("cannot run: ddpg-her cannot train on hopper") and "attempt" not in log
+    assert not (requests[2].directory / "run.json").exists()
     (row,) = _rows(boards / "hopper.csv")
     assert row["algorithm"] == "zero-action" and row["seeds"] == "2"
 

@@ -95,10 +95,11 @@ def test_a_library_error_while_a_run_resumes_keeps_its_traceback(tmp_path, monke
 
 def test_only_an_env_the_algorithm_refuses_is_one_line_a_bug_in_its_constructor_is_not(tmp_path):
     """`UnsupportedEnv` from the constructor becomes CannotRun (exit 2, one line); any other
-    ValueError there is a bug and reaches the user with its traceback. Neither writes a run."""
+    ValueError there is a bug and reaches the user as AlgorithmError, with its traceback as the
+    cause. Neither writes a run."""
     import dataclasses
 
-    from hcp_bench.algorithms import UnsupportedEnv
+    from hcp_bench.algorithms import AlgorithmError, UnsupportedEnv
     from hcp_bench.runner import RunRequest, plan_run, run_training
     from hcp_bench.runner.train import CannotRun
 
@@ -122,10 +123,35 @@ def test_only_an_env_the_algorithm_refuses_is_one_line_a_bug_in_its_constructor_
     with pytest.raises(CannotRun, match="zero-action cannot train on reacher: needs a goal env"):
         run_training(refused)
     buggy = dataclasses.replace(plan, algorithm_class=refusing(ValueError("a bug in the constructor")))
-    with pytest.raises(ValueError, match="a bug in the constructor") as raised:
+    with pytest.raises(AlgorithmError, match="a bug in the constructor") as raised:
         run_training(buggy)
-    assert not isinstance(raised.value, CannotRun)
+    assert isinstance(raised.value.__cause__, ValueError)
     assert not any(tmp_path.rglob("run.json"))
+
+
+def test_a_bug_in_a_constructor_keeps_its_traceback_where_the_command_line_checks_input(tmp_path, monkeypatch):
+    """`eval` builds a reference row, and `--resume` or `eval --run` rebuild a run, inside the
+    command line's input checks (a missing run directory is the user's): a ValueError from the
+    algorithm's constructor there is a bug, and comes out as AlgorithmError with its cause."""
+    from hcp_bench.algorithms import AlgorithmError, get_algorithm
+
+    zero_action = get_algorithm("zero-action")
+    assert main(["run", "--algo", "zero-action", "--split", "reacher-E", "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "zero-action-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()
+
+    def broken(self, *args, **kwargs):
+        raise ValueError("a bug in the constructor")
+
+    monkeypatch.setattr(zero_action, "__init__", broken)
+    for command in (
+        ["eval", "--algo", "zero-action", "--split", "reacher-E", "--trials", "1", "--robots", "1"],
+        ["eval", "--run", str(directory), "--trials", "1", "--robots", "1"],
+        ["run", "--resume", str(directory)],
+    ):
+        with pytest.raises(AlgorithmError, match="zero-action: building it failed") as raised:
+            main(command)
+        assert str(raised.value.__cause__) == "a bug in the constructor"
 
 
 def test_eval_every_counts_in_the_unit_of_the_presets_budget(tmp_path, monkeypatch):

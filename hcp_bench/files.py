@@ -28,23 +28,26 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     try:
         yield Path(temporary)
         os.chmod(temporary, 0o666 & ~_umask())  # as open() would make it: mkstemp's is private
-        _sync(temporary)
+        _sync(temporary, os.O_RDWR | getattr(os, "O_BINARY", 0))  # Windows syncs a handle open for writing only
         os.replace(temporary, path)
-        _sync(path.parent)
+        if os.name != "nt":  # where a folder can be opened and synced
+            _sync(path.parent, os.O_RDONLY)
     finally:
         if os.path.exists(temporary):
             os.remove(temporary)
 
 
-def _sync(path: str | os.PathLike) -> None:
-    """Flushes a file's data, or a folder's entries, to the disk (where the system can)."""
+def _sync(path: str | os.PathLike, flags: int) -> None:
+    """Flushes a file's data, or a folder's entries, to the disk; where the system or the file
+    system cannot (a file the umask left unwritable, a folder some file systems do not sync),
+    the write goes on as an atomic rename alone."""
     try:
-        handle = os.open(path, os.O_RDONLY)
-    except OSError:  # a folder cannot be opened on Windows
+        handle = os.open(path, flags)
+    except OSError:
         return
     try:
         os.fsync(handle)
-    except OSError:  # some file systems cannot sync a folder
+    except OSError:
         pass
     finally:
         os.close(handle)

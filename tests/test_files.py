@@ -37,7 +37,11 @@ def test_the_new_file_reaches_the_disk_before_it_replaces_the_old_and_the_rename
 
     def fsync(handle):
         target = os.readlink(f"/proc/self/fd/{handle}")
-        events.append(("sync", "folder" if os.path.isdir(target) else open(target).read()))
+        if os.path.isdir(target):
+            events.append(("sync", "the file's folder" if os.path.samefile(target, tmp_path) else target))
+        else:
+            with open(target) as stream:
+                events.append(("sync", stream.read()))
         real_fsync(handle)
 
     def replace(source, destination):
@@ -49,5 +53,29 @@ def test_the_new_file_reaches_the_disk_before_it_replaces_the_old_and_the_rename
     path = tmp_path / "run.json"
     with atomic_path(path) as temporary:
         temporary.write_text("new")
-    assert events == [("sync", "new"), ("replace", "run.json"), ("sync", "folder")]
+    assert events == [("sync", "new"), ("replace", "run.json"), ("sync", "the file's folder")]
     assert path.read_text() == "new"
+
+
+def test_a_file_system_that_cannot_sync_still_gets_the_file_whole(tmp_path, monkeypatch):
+    import os
+
+    from hcp_bench import files
+
+    def cannot(handle):
+        raise OSError("fsync is not supported here")
+
+    monkeypatch.setattr(files.os, "fsync", cannot)
+    path = tmp_path / "run.json"
+    with atomic_path(path) as temporary:
+        temporary.write_text("new")
+    assert path.read_text() == "new" and list(tmp_path.iterdir()) == [path]
+    assert os.stat(path).st_mode & 0o777 == 0o666 & ~_umask()
+
+
+def _umask():
+    import os
+
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

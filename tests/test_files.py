@@ -2,7 +2,7 @@
 
 import pytest
 
-from hcp_bench.files import atomic_path
+from hcp_bench.files import atomic_path, remove_stale_temporaries
 
 
 def test_the_file_appears_whole_when_the_block_ends(tmp_path):
@@ -21,6 +21,38 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
             temporary.write_text("half")
             raise RuntimeError("interrupted")
     assert path.read_text() == "old" and list(tmp_path.iterdir()) == [path]
+
+
+def killed_mid_write(path):
+    """Writes half of `path` through `atomic_path` in a process killed (SIGKILL) inside the
+    block, as a run killed while it saves a checkpoint; the files it left beside `path`."""
+    import subprocess
+    import sys
+
+    before = set(path.parent.iterdir()) if path.parent.exists() else set()
+    script = (
+        "import os, signal, sys\n"
+        "from hcp_bench.files import atomic_path\n"
+        "with atomic_path(sys.argv[1]) as temporary:\n"
+        "    temporary.write_bytes(b'half')\n"
+        "    os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
+    finished = subprocess.run([sys.executable, "-c", script, str(path)])
+    assert finished.returncode == -9
+    return sorted(set(path.parent.iterdir()) - before)
+
+
+def test_a_write_killed_mid_block_leaves_a_temporary_that_names_its_file_and_is_removed_later(tmp_path):
+    path = tmp_path / "checkpoint.pt"
+    path.write_bytes(b"old")
+    (left,) = killed_mid_write(path)
+    assert left.name.startswith(".checkpoint.pt.") and left.read_bytes() == b"half" and path.read_bytes() == b"old"
+    (tmp_path / "notes.tmp").write_text("the user's")  # not atomic_path's: kept
+    (tmp_path / "tested").mkdir()
+    (below,) = killed_mid_write(tmp_path / "tested" / "test-E.json")  # another folder's: kept
+    assert remove_stale_temporaries(tmp_path) == [left]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.pt", "notes.tmp", "tested"]
+    assert below.exists()
 
 
 def test_the_new_file_reaches_the_disk_before_it_replaces_the_old_and_the_rename_after(tmp_path, monkeypatch):

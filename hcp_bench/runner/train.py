@@ -42,7 +42,7 @@ from hcp_bench.algorithms import Algorithm, Budget, Progress, UnsupportedEnv, co
 from hcp_bench.algorithms.config import with_overrides
 from hcp_bench.algorithms.protocol import EnvFactory
 from hcp_bench.envs.tasks import UNCHECKED, get_task
-from hcp_bench.files import BrokenFile, atomic_path, read_json
+from hcp_bench.files import BrokenFile, atomic_path, read_json, remove_stale_temporaries
 from hcp_bench.robots.splits import load_split, split_sha256
 
 PRESETS = ("smoke", "cpu", "paper")
@@ -382,6 +382,8 @@ def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool
     """Trains a reopened run on to its budget and tests it; its directory."""
     counts = _counts(run.algorithm)
     episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
+    for folder in (run.directory, run.directory / TESTED):  # a kill mid-write left these
+        remove_stale_temporaries(folder)
     # the curve agrees with the checkpoint from here on
     write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
     record_resume(run.directory, counts, run.plan.request.device)

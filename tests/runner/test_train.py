@@ -9,6 +9,7 @@ from hcp_bench.algorithms.protocol import Algorithm
 from hcp_bench.cli import main
 from hcp_bench.robots.splits import load_split, split_sha256
 from hcp_bench.runner.train import split_task, training_env_factory
+from tests.test_files import killed_mid_write
 
 
 def test_run_trains_and_saves_with_provenance(tmp_path, capsys):
@@ -244,7 +245,9 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     process.send_signal(signal.SIGKILL)
     process.wait()
     before = _progress(directory)
+    left = killed_mid_write(directory / "checkpoint.pt")  # a kill mid-save, which the random one rarely hits
     assert main(["run", "--resume", str(directory)]) == 0
+    assert not any(path.exists() for path in left)  # hundreds of MB for a real checkpoint
     rows = _progress(directory)
     assert [int(row["episodes"]) for row in rows] == [5, 10, 15]
     assert rows[: len(before)] == before  # the rows written before the kill are kept as they were

@@ -210,6 +210,7 @@ def _show_bar(args: argparse.Namespace) -> bool:
 
 def _eval(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import construct, get_algorithm
+    from hcp_bench.robots.splits import load_split
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
     from hcp_bench.runner.evaluation import check_evaluation, evaluation_env
     from hcp_bench.runner.train import HELD_OUT, check_family, split_task
@@ -237,7 +238,8 @@ def _eval(args: argparse.Namespace) -> None:
 
             algorithm = construct(algorithm_class, algorithm_class.preset("paper"), factory, seed=args.algo_seed)
         tests = list(pools_to_test(split))
-        pools = [tests[0] if pool == HELD_OUT else pool for pool in _pool_list(args.pool)] or tests
+        named = load_split(split).pool_named  # either case: test:e is test:E
+        pools = [tests[0] if pool == HELD_OUT else named(pool) for pool in _pool_list(args.pool)] or tests
         for pool in pools:
             check_evaluation(split, pool, args.trials, args.robots, args.hopper_steps)
     results = []  # what fails from here on is not the user's
@@ -334,8 +336,10 @@ def _plot(args: argparse.Namespace) -> None:
     if args.split is not None:
         from hcp_bench.robots.splits import load_split
 
-        with reading_user_input():  # an unknown split, with the closest names
-            load_split(args.split)
+        with reading_user_input():  # an unknown split or pool, with the closest names
+            split = load_split(args.split)
+            if args.kind == "curves" and args.pool not in (None, "val"):
+                args.pool = split.pool_named(args.pool, among=split.test, kind="test pool")
     with reading_user_input(nothing_to_plot):  # no matching runs, a broken file among them
         if args.kind == "curves":
             path = plots.learning_curves(Path(args.runs), args.split, out, pool=args.pool or "val")

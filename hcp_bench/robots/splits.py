@@ -12,7 +12,7 @@ import difflib
 import functools
 import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -59,9 +59,26 @@ class Split:
             return self.val
         if pool in self.test:
             return self.test[pool]
-        close = difflib.get_close_matches(pool, self.pools, n=3)
+        raise self._no_pool(pool)
+
+    def pool_named(self, name: str, among: Sequence[str] | None = None, kind: str = "pool") -> str:
+        """`name` as the split spells it: a pool name takes its type in either case (`test:e`
+        is `test:E`), as type names do. `among` narrows the pools it may be (the test pools);
+        a ValueError with the closest names for one it is not (`kind` names what it looked for)."""
+        pools = tuple(self.pools if among is None else among)
+        if name in pools:
+            return name
+        folded = {pool.casefold(): pool for pool in pools}
+        if name.casefold() in folded:
+            return folded[name.casefold()]
+        raise self._no_pool(name, pools, kind)
+
+    def _no_pool(self, name: str, pools: Sequence[str] | None = None, kind: str = "pool") -> ValueError:
+        pools = tuple(self.pools if pools is None else pools)
+        folded = {pool.casefold(): pool for pool in pools}
+        close = [folded[match] for match in difflib.get_close_matches(name.casefold(), folded, n=3)]
         hint = f"; did you mean {', '.join(close)}?" if close else ""
-        raise ValueError(f"split {self.name!r} has no pool {pool!r} (pools: {', '.join(self.pools)}){hint}")
+        return ValueError(f"split {self.name!r} has no {kind} {name!r} ({kind}s: {', '.join(pools)}){hint}")
 
     def robots(self, pool: str, bank: RobotBank | None = None) -> tuple[RobotSpec, ...]:
         """The specs of one pool, from the bank this split pins."""

@@ -99,16 +99,15 @@ HELD_OUT = "held-out"
 
 
 def test_pools_named(split: str, names: Sequence[str]) -> tuple[str, ...]:
-    """`names` with `held-out` replaced by the split's held-out test pool; a ValueError for a
-    name that is not one of the split's test pools (`--zero-shot`, `finetune --pool`)."""
+    """`names` with `held-out` replaced by the split's held-out test pool, and each as the split
+    spells it (`test:e` is `test:E`); a ValueError for a name that is not one of the split's
+    test pools (`--zero-shot`, `finetune --pool`)."""
     from hcp_bench.runner.evaluation import pools_to_test
 
-    tests = list(pools_to_test(split))
-    resolved = tuple(dict.fromkeys(tests[0] if name == HELD_OUT else name for name in names))
-    unknown = [pool for pool in resolved if pool not in tests]
-    if unknown:
-        raise ValueError(f"split {split!r} has no test pool {unknown[0]!r}; its test pools are {tests}")
-    return resolved
+    tests, named = list(pools_to_test(split)), load_split(split).pool_named
+    return tuple(
+        dict.fromkeys(tests[0] if name == HELD_OUT else named(name, among=tests, kind="test pool") for name in names)
+    )
 
 
 def zero_shot_column(pool: str) -> str:

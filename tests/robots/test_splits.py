@@ -53,3 +53,14 @@ def test_unknown_split_and_pool_errors():
         load_split("reacher-X")
     with pytest.raises(ValueError, match="no pool 'test:Q'"):
         load_split("reacher-E").robots("test:Q")
+
+
+def test_a_pool_name_takes_its_type_in_either_case_and_a_wrong_one_is_shown_the_closest():
+    split = load_split("novel")
+    assert split.pool_named("test:e") == "test:E" and split.pool_named("TEST:Fetch_Like") == "test:fetch_like"
+    assert split.pool_named("Val") == "val" and split.pool_named("test:J") == "test:J"
+    with pytest.raises(ValueError, match="no test pool 'val'") as raised:
+        split.pool_named("val", among=split.test, kind="test pool")
+    assert "train" not in str(raised.value)
+    with pytest.raises(ValueError, match=r"no pool 'tset:e'.*did you mean test:E"):
+        load_split("reacher-E").pool_named("tset:e")

@@ -84,7 +84,7 @@ def test_eval_tests_a_trained_run_and_prints_json(tmp_path, capsys):
     assert main(train) == 0
     capsys.readouterr()
     run = tmp_path / "hcp-e-reacher-E-seed0"
-    argv = ["eval", "--run", str(run), "--pool", "test:E,val", "--trials", "2", "--robots", "1", "--json"]
+    argv = ["eval", "--run", str(run), "--pool", "test:e,VAL", "--trials", "2", "--robots", "1", "--json"]  # any case
     assert main(argv) == 0
     output = json.loads(capsys.readouterr().out)
     assert output["algorithm"] == "hcp-e" and [r["pool"] for r in output["results"]] == ["test:E", "val"]
@@ -96,11 +96,12 @@ def test_eval_tests_a_trained_run_and_prints_json(tmp_path, capsys):
     [
         (["eval", "--algo", "hcp-e", "--split", "reacher-E"], "learns: give the run directory"),
         (["eval", "--run", "no/such/run"], "is not a run directory"),
-        (["eval", "--algo", "oracle", "--split", "reacher-E", "--pool", "test:Z"], "not 'test:Z'"),
+        (["eval", "--algo", "oracle", "--split", "reacher-E", "--pool", "test:Z"], "no pool 'test:Z'"),
         (["eval", "--algo", "orakle", "--split", "reacher-E"], "oracle"),
         (["eval", "--algo", "oracle"], "give --run DIR, or --algo and --split"),
         (["eval", "--algo", "oracle", "--split", "hopper"], "oracle acts on manipulator tasks; hopper is"),
-        (["eval", "--algo", "zero-action", "--split", "reacher-E", "--pool", "test:E,test:Q"], "not 'test:Q'"),
+        (["eval", "--algo", "zero-action", "--split", "reacher-E", "--pool", "test:E,test:Q"], "no pool 'test:Q'"),
+        (["eval", "--algo", "oracle", "--split", "reacher-E", "--pool", "tset:e"], "did you mean test:E"),
         (["eval", "--algo", "zero-action", "--split", "hopper", "--hopper-steps", "0"], "hopper steps must be"),
     ],
 )

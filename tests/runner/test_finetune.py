@@ -111,7 +111,7 @@ def test_a_broken_arm_checkpoint_is_one_line_and_left_as_it_was(trained, capsys)
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--pool", "test:Q", "--episodes", "2"], "its test pools are"),
+        (["--pool", "test:Q", "--episodes", "2"], "no test pool 'test:Q' (test pools: test:E,"),
         (["--pool", "val", "--episodes", "2"], "no test pool 'val'"),
         (["--pool", "test:E", "--episodes", "0"], "at least 1"),
         (["--pool", "test:E", "--episodes", "2", "--robots", "0"], "--robots must be at least 1"),

@@ -408,9 +408,10 @@ def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_pat
 
     argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "10", "--out", str(tmp_path)]
     assert main([*argv, "--zero-shot", "test:Q"]) == 2  # not a pool of the split: nothing is written
-    assert "its test pools are ['test:E'" in capsys.readouterr().err
+    assert "no test pool 'test:Q' (test pools: test:E," in capsys.readouterr().err
     assert not (tmp_path / "hcp-e-reacher-E-seed0").exists()
-    assert main([*argv, "--zero-shot", "held-out,test:A", "--eval-every", "5"]) == 0  # held-out: test:E here
+    # held-out: test:E here; test:a is test:A
+    assert main([*argv, "--zero-shot", "held-out,test:a", "--eval-every", "5"]) == 0
     directory = tmp_path / "hcp-e-reacher-E-seed0"
     rows = read_progress(directory)
     assert [row["episodes"] for row in rows] == ["5", "10"]

@@ -135,7 +135,7 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
             return {"directory": str(directory), "status": "finished", "attempts": attempt + 1}
         except CannotRun as error:  # the algorithm refuses the task: another try would too
             log(f"cannot run: {error}")
-            return failed_outcome(request, f"{type(error).__name__}: {error}")
+            return {**failed_outcome(request, f"{type(error).__name__}: {error}"), "retry": False}
         except Exception as error:  # noqa: BLE001 - any failure is retried from the checkpoint, then reported
             log(f"attempt {attempt + 1} failed: {type(error).__name__}: {error}")
             if attempt == retries:
@@ -144,7 +144,8 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
 
 
 def failed_outcome(request: RunRequest, error: str) -> dict[str, Any]:
-    """The outcome of a run that failed after its retries, on any backend."""
+    """The outcome of a run that failed after its retries, on any backend (with `retry: False`
+    where no try could succeed: the algorithm refuses the task)."""
     return {"directory": str(request.directory), "status": "failed", "error": error}
 
 
@@ -392,6 +393,6 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
 def _ray_run(request: RunRequest) -> dict[str, Any]:
     """A Ray task: one run (resumed from its checkpoint when Ray retries it)."""
     outcome = run_or_resume(request, retries=0)
-    if outcome["status"] == "failed":
+    if outcome["status"] == "failed" and outcome.get("retry", True):
         raise RuntimeError(outcome["error"])  # Ray retries the task, which resumes the run
     return outcome

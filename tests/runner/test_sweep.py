@@ -222,7 +222,7 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     assert [outcome["status"] for outcome in outcomes] == ["finished", "finished", "failed"]
     assert "cannot train on hopper" in outcomes[2]["error"]
     log = (requests[2].directory / "sweep.log").read_text()
-    assert log.startswith("cannot run: ddpg-her cannot train on hopper") and "attempt" not in log
+    assert log.startswith("cannot run: ddpg-her cannot train on hopper") and log.count("\n") == 1  # one try
     assert not (requests[2].directory / "run.json").exists()
     (row,) = _rows(boards / "hopper.csv")
     assert row["algorithm"] == "zero-action" and row["seeds"] == "2"

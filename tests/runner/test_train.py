@@ -250,9 +250,12 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     assert not any(path.exists() for path in left)  # hundreds of MB for a real checkpoint
     rows = _progress(directory)
     assert [int(row["episodes"]) for row in rows] == [5, 10, 15]
-    assert rows[: len(before)] == before  # the rows written before the kill are kept as they were
     (resume,) = json.loads((directory / "run.json").read_text())["resumes"]  # its commit, for the row's provenance
     assert set(resume) >= {"episodes", "git_commit", "command", "at"} and resume["episodes"] in (0, 5, 10)
+    # the rows written before the kill are kept as they were; a row whose checkpoint the kill
+    # cut off (each row is written first) is measured again by the policy that reaches it
+    kept = [row for row in before if int(row["episodes"]) <= resume["episodes"]]
+    assert rows[: len(kept)] == kept and len(before) - len(kept) <= 1
     assert (directory / "evaluation.json").exists()
     assert main(["run", "--resume", str(directory)]) == 2  # finished: nothing to resume
 

@@ -555,7 +555,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("smoke", "cpu", "paper"),
         default="smoke",
         help="the configuration, budget and test sizes: smoke, a minute (10 episodes, a test of 2 robots); cpu, "
-        "a few hours on one core (4,000 episodes on a manipulator, 1 M steps on the hopper; the paper's 10 x 100 "
+        "hours on one core (4,000 episodes on a manipulator, 1 M steps on the hopper; the paper's 10 x 100 "
         "test); paper, the paper's hyper-parameters and test, with no budget of its own (give --episodes or --steps)",
     )
     budget = run.add_mutually_exclusive_group()

@@ -501,7 +501,11 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     progress_bar.close()
     if not checkpointed:  # a reference row, which trains nothing
         save_checkpoint(algorithm, directory, unit, done)
-    tests = [tested(algorithm, request, plan.task, pool, report, directory) for pool in pools_to_test(request.split)]
+    pools = pools_to_test(request.split)
+    tests = [
+        tested(algorithm, request, plan.task, pool, report, directory, bar=bar, pools_after=len(pools) - 1 - index)
+        for index, pool in enumerate(pools)
+    ]
     results = [result for result, _ in tests]
     training_seconds = float(rows[-1]["wall_seconds"]) if rows else 0.0
     write_json(
@@ -531,8 +535,20 @@ TESTED_KEYS = frozenset({"policy", "reused", "result"})
 """What each file of `TESTED` holds."""
 
 
-def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, report=print, directory=None):
+def tested(
+    algorithm: Algorithm,
+    request: RunRequest,
+    task: str,
+    pool: str,
+    report=print,
+    directory=None,
+    bar: bool = False,
+    pools_after: int = 0,
+):
     """The final test of `pool` under the request's protocol, and whether it was reused.
+
+    Its progress is a bar (`bar`), or else a line a minute with the time left for this pool
+    and the `pools_after` it, reckoned at this pool's pace.
 
     Each finished pool is kept in `DIR/tested/` with the counts of the policy it tested, so a
     run killed during its final test (nine pools of a reacher split take hours) resumes with
@@ -560,15 +576,23 @@ def tested(algorithm: Algorithm, request: RunRequest, task: str, pool: str, repo
         result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
         report(f"{pool}: reused {store} (the same robots, seeds and code)")
         return _kept(own, result, tested_policy, reused=True), True
-    line_due = _every(PLAIN_PROGRESS_SECONDS)
+    from tqdm import tqdm
+
+    line_due, started = _every(PLAIN_PROGRESS_SECONDS), time.perf_counter()
+    episodes = sizes.test_trials * sizes.test_robots
+    progress_bar = tqdm(total=episodes, desc=f"testing {pool}", unit="episode", disable=not bar, dynamic_ncols=True)
 
     def progress(done: int, total: int) -> None:  # a 10 x 100 test takes minutes to hours: say where it is
-        if line_due():
-            report(f"testing {pool}: episode {done}/{total}")
+        progress_bar.update(done - progress_bar.n)
+        if not bar and line_due():
+            left = (time.perf_counter() - started) / done * (total - done + total * pools_after)
+            after = f", {pools_after} more pool{'s' * (pools_after > 1)} after it" if pools_after else ""
+            report(f"testing {pool}: episode {done}/{total}, about {left / 60:.1f} min left{after}")
 
-    result = evaluate_pool(
-        algorithm, request.split, pool, task, trials=sizes.test_trials, robots=sizes.test_robots, progress=progress
-    )
+    with progress_bar:
+        result = evaluate_pool(
+            algorithm, request.split, pool, task, trials=sizes.test_trials, robots=sizes.test_robots, progress=progress
+        )
     if store is not None:
         write_json(store, result.to_dict())
     return _kept(own, result, tested_policy, reused=False), False

@@ -403,7 +403,24 @@ def test_without_a_bar_plain_lines_show_progress_between_validations(tmp_path, c
     progress = [line for line in lines if line.startswith("episodes ") and "recent success" in line]
     assert [line.split()[1] for line in progress] == ["1/3", "2/3", "3/3"]
     assert all("min left" in line for line in progress)
-    assert "testing test:E: episode 1/2" in lines and "testing test:I: episode 2/2" in lines  # the final test too
+    testing = [line for line in lines if line.startswith("testing ")]  # the final test: 9 pools of 2 episodes
+    assert testing[0].startswith("testing test:E: episode 1/2, about ") and testing[0].endswith(
+        " min left, 8 more pools after it"
+    )
+    assert testing[-1].startswith("testing test:I: episode 2/2, about ") and testing[-1].endswith(" min left")
+    assert len(testing) == 18
+
+
+def test_a_bar_shows_training_with_recent_success_and_then_each_test_pool(tmp_path, capsys):
+    from hcp_bench.algorithms import Budget
+    from hcp_bench.runner import RunRequest, run_training
+
+    request = RunRequest(algorithm="ddpg-her", split="reacher-E", budget=Budget(episodes=3), out=tmp_path)
+    run_training(request, report=lambda line: None, bar=True)
+    err = capsys.readouterr().err
+    assert "3/3" in err and "recent success=" in err  # tqdm's bar on stderr, with the postfix
+    for pool in load_split("reacher-E").test:
+        assert f"testing {pool}: 100%" in err and "2/2" in err
 
 
 def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_path, capsys):

@@ -2,8 +2,9 @@
 
 - `learning_curves(runs, split, pool="val")`: the validation score of `progress.csv` (or, for
   a test pool, its zero-shot column from `run --zero-shot`) against episodes (or steps), one
-  line per algorithm: the mean over its seeds, with a band from the lowest to the highest seed
-  where there are several (seeds are compared at the x values they share).
+  line per algorithm (per preset, budget and config where one algorithm has several): the
+  mean over its seeds, with a band from the lowest to the highest seed where there are
+  several (seeds are compared at the x values they share).
 - `zero_shot(runs, split)`: the final test of `evaluation.json`, one group of bars per test
   pool (the held-out type first), one bar per algorithm: the mean over its seeds' trials, with
   the trials' standard deviation as the error bar.
@@ -43,17 +44,51 @@ def _pyplot():
 
 
 def _runs(runs: Path, split: str | None = None):
-    """(directory, run.json) of the runs under `runs` (of `split`); a DuplicateSeed where two
-    would draw as the same seed of one algorithm."""
+    """(directory, run.json, its line's label) of the runs under `runs` (of `split`); a
+    DuplicateSeed where two would draw as the same seed of one line.
+
+    A line (or a bar) is one algorithm at one preset, budget and config, as a leaderboard row
+    is: seed 0 at `smoke` and seed 0 at `cpu` are two lines, not one seed claimed twice. The
+    label is the algorithm's name, with the preset and budget (and the config's hash where
+    those agree) only where one algorithm has several lines."""
     from hcp_bench.leaderboard.build import claim_seed
 
+    found = [(path.parent, read_json(path)) for path in sorted(Path(runs).glob("**/run.json"))]
+    found = [(directory, info) for directory, info in found if split is None or info.get("split") == split]
+    labels = _labels([_arm(info) for _, info in found])
     claimed: dict[tuple, Path] = {}
-    for info_path in sorted(Path(runs).glob("**/run.json")):
-        info = read_json(info_path)
-        if split is None or info.get("split") == split:
-            key = (info.get("algorithm"), info.get("split"), info.get("task"), info.get("seed"))
-            claim_seed(claimed, key, info_path.parent, key[3], f"{key[0]} on {key[1]}")
-            yield info_path.parent, info
+    for directory, info in found:
+        label = labels[_arm(info)]
+        key = (label, info.get("split"), info.get("task"), info.get("seed"))
+        claim_seed(claimed, key, directory, key[3], f"{label} on {key[1]}")
+        yield directory, info, label
+
+
+def _arm(info: dict) -> tuple:
+    from hcp_bench.leaderboard.build import config_sha256
+
+    budget = info.get("budget") or {}
+    return (
+        info.get("algorithm"),
+        info.get("preset"),
+        budget.get("episodes"),
+        budget.get("steps"),
+        config_sha256(info.get("config", {})),
+    )
+
+
+def _labels(arms: list[tuple]) -> dict[tuple, str]:
+    labels = {}
+    for arm in arms:
+        algorithm, preset, episodes, steps, config = arm
+        siblings = {other for other in arms if other[0] == algorithm}
+        if len(siblings) == 1:
+            labels[arm] = algorithm
+            continue
+        budget = f"{episodes} episodes" if episodes is not None else f"{steps} steps"
+        same_budget = [other for other in siblings if other[1:4] == arm[1:4]]
+        labels[arm] = f"{algorithm} ({preset}, {budget}" + (f", config {config[:7]})" if len(same_budget) > 1 else ")")
+    return labels
 
 
 def _percent(metric: str) -> tuple[float, str]:
@@ -64,7 +99,7 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
     curves: dict[str, list[dict[int, float]]] = defaultdict(list)
     metric, unit = "success", "episodes"
     column = "val_score" if pool == "val" else f"{pool}_score"
-    for directory, info in _runs(runs, split):
+    for directory, info, label in _runs(runs, split):
         path = directory / "progress.csv"
         if not path.is_file():
             continue
@@ -74,7 +109,7 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
             continue
         unit = "steps" if info["budget"].get("steps") is not None else "episodes"
         metric = rows[0]["val_metric"]
-        curves[info["algorithm"]].append({int(row[unit]): float(row[column]) for row in rows})
+        curves[label].append({int(row[unit]): float(row[column]) for row in rows})
     if not curves:
         scored = "a progress.csv" if pool == "val" else f"{pool} scored as it trained (run --zero-shot {pool})"
         raise NoRuns(f"no run of split {split!r} with {scored} under {runs}")
@@ -83,6 +118,8 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
     figure, axes = plt.subplots(figsize=(7, 4.5))
     for algorithm, seeds in sorted(curves.items()):
         shared = sorted(set.intersection(*(set(curve) for curve in seeds)))
+        if not shared:
+            raise NoRuns(f"the {len(seeds)} seeds of {algorithm} were scored at no {unit} count in common")
         values = np.array([[curve[x] for x in shared] for curve in seeds]) * scale
         count = f"{len(seeds)} seed" + "s" * (len(seeds) != 1)
         line = axes.plot(shared, values.mean(axis=0), label=f"{algorithm} ({count})")[0]
@@ -101,12 +138,12 @@ def _final_results(runs: Path, split: str | None):
     lengths: dict[tuple[str, str], list[float]] = defaultdict(list)
     pools: list[str] = []
     metric = "success"
-    for directory, info in _runs(runs, split):
+    for directory, _, label in _runs(runs, split):
         path = directory / "evaluation.json"
         if not path.is_file():
             continue
         for result in read_json(path, {"results"})["results"]:
-            key = (info["algorithm"], result["pool"])
+            key = (label, result["pool"])
             scores[key] += [trial["score"] for trial in result["trials"]]
             lengths[key] += [trial["length"] for trial in result["trials"]]
             metric = result["metric"]

@@ -106,3 +106,26 @@ def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):
     assert "has no test pool 'test:Z'" in capsys.readouterr().err
     assert main(argv) == 2
     assert "needs --run DIR (a run directory) and --pool" in capsys.readouterr().err
+
+
+def test_one_algorithm_at_two_budgets_draws_two_lines_not_a_seed_claimed_twice(tmp_path, capsys):
+    """As the leaderboard keeps them apart: seed 0 of `cpu` at 100 episodes and seed 0 of a
+    longer run are two lines (labelled with preset and budget), each with its own seeds."""
+    from hcp_bench.plots import _runs
+
+    short = _fake_run(tmp_path, "short", 0, [0.5])
+    _with_progress(short, [(50, 0.2), (100, 0.4)])
+    longer = _fake_run(tmp_path / "long", "seed0", 0, [0.9])
+    info = json.loads((longer / "run.json").read_text())
+    (longer / "run.json").write_text(json.dumps({**info, "budget": {"episodes": 300, "steps": None}}))
+    _with_progress(longer, [(100, 0.5), (200, 0.7), (300, 0.9)])
+    _with_progress(_fake_run(tmp_path, "ddpg", 0, [0.1], algorithm="ddpg-her"), [(100, 0.0)])
+    labels = sorted(label for _, _, label in _runs(tmp_path, "reacher-E"))
+    assert labels == ["ddpg-her", "hcp-e (cpu, 100 episodes)", "hcp-e (cpu, 300 episodes)"]
+    out = tmp_path / "curves.png"
+    assert main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 0
+    assert _drawn(out)
+    other = _fake_run(tmp_path / "again", "seed0", 0, [0.5])  # the same line's seed 0 twice: refused
+    _with_progress(other, [(50, 0.2), (100, 0.4)])
+    assert main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 2
+    assert "hcp-e (cpu, 100 episodes)" in capsys.readouterr().err

@@ -45,3 +45,17 @@ def test_hcp_bench_trains_the_plugin_through_its_command_line(tmp_path):
     observation, _ = env.reset(seed=0)
     assert gymnasium.spaces.Box(-1, 1, (7,)).contains(restored.act(observation))
     env.close()
+
+
+def test_the_plugin_reports_each_episode_and_stops_when_told():
+    from hcp_bench.algorithms import Budget
+
+    plugin = get_algorithm("sb3-sac-her")
+    algorithm = plugin(plugin.preset("smoke"), training_env_factory(plugin, "reacher-E", "reacher"), seed=0)
+    seen = []
+    algorithm.train(Budget(episodes=2), callback=lambda progress: seen.append(progress))
+    assert [(p.episodes, p.steps) for p in seen] == [(1, 200), (2, 400), (2, 400)]  # each episode, then the end
+    assert all(0.0 <= p.metrics["success"] <= 1.0 for p in seen[:2])
+    stopped = []
+    algorithm.train(Budget(episodes=2), callback=lambda progress: stopped.append(progress) or True)
+    assert stopped[0].steps == 600 and algorithm.model.num_timesteps == 600  # stopped after its first episode

@@ -27,9 +27,10 @@ import numpy as np
 
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import render_urdf
+from hcp_bench.sim.settings import PhysicsSettings
 
-TIME_STEP = 0.002
-"""Seconds per MuJoCo step in the MJCF (the 2 ms of `hcp_bench.sim.PhysicsSettings`)."""
+TIME_STEP = PhysicsSettings().time_step
+"""Seconds per MuJoCo step in the MJCF: PyBullet's, read from the one settings object."""
 GRAVITY = -9.81
 
 

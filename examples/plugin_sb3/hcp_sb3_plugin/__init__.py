@@ -5,7 +5,7 @@ entry-point group `hcp_bench.algorithms`, and hcp-bench finds it by name. The po
 manipulator tasks' goal observation plus the HCP-E kinematic vector (`hardware = "kinematic"`),
 so it is SAC+HER conditioned like HCP-E.
 
-HER samples finished episodes only, so `learning_starts` exceeds one 200-step episode, and
+HER samples finished episodes only, so `learning_starts` is at least one 200-step episode, and
 `copy_info_dict=True` hands each transition's `info` to `compute_reward`, so relabelled rewards
 keep the action penalty. The checkpoint holds SB3's saved model (networks, optimisers,
 counters); SB3 does not save its replay buffer with the model, so a resumed run starts with an
@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 from stable_baselines3 import SAC, HerReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 
 from hcp_bench.algorithms import Algorithm, Budget, Progress
 from hcp_bench.algorithms.config import check_fields
@@ -94,12 +95,19 @@ class SacHer(Algorithm):
         )
 
     def train(self, budget: Budget, callback=None) -> None:
+        """Trains for the budget, calling `callback` after each episode with its success (as
+        the protocol asks: the runner's bar shows the recent success), and once more at the
+        end; a callback that returns True stops training."""
         steps = budget.steps if budget.steps is not None else budget.episodes * self.episode_steps
         if steps:
-            self.model.learn(total_timesteps=steps, reset_num_timesteps=False)
+            each = _EachEpisode(self._progress, callback) if callback is not None else None
+            self.model.learn(total_timesteps=steps, reset_num_timesteps=False, callback=each)
         if callback is not None:
-            done = self.model.num_timesteps
-            callback(Progress(episodes=done // self.episode_steps, steps=done))
+            callback(self._progress())
+
+    def _progress(self, metrics=None) -> Progress:
+        done = self.model.num_timesteps
+        return Progress(episodes=done // self.episode_steps, steps=done, metrics=metrics or {})
 
     def act(self, observation) -> np.ndarray:
         action, _ = self.model.predict(observation, deterministic=True)
@@ -113,3 +121,17 @@ class SacHer(Algorithm):
     def load_state_dict(self, state: dict) -> None:
         data = io.BytesIO(state["sb3_model_zip"].numpy().tobytes())
         self.model = SAC.load(data, env=self.env, device=self.device)
+
+
+class _EachEpisode(BaseCallback):
+    """An SB3 callback that reports each finished episode to hcp-bench's callback."""
+
+    def __init__(self, progress, report) -> None:
+        super().__init__()
+        self.progress, self.report = progress, report
+
+    def _on_step(self) -> bool:
+        for done, info in zip(self.locals["dones"], self.locals["infos"]):
+            if done and self.report(self.progress({"success": float(info.get("is_success", 0.0))})):
+                return False  # SB3 stops learn() when a callback says False
+        return True

@@ -336,7 +336,24 @@ def build(
                 merged[_key(row)] = row
             write_rows(path, sorted(merged.values(), key=lambda row: _sort_key(_key(row))))
             written[task] = path
+            for split, pool in _without_floor(merged.values()):
+                report(
+                    f"{path}: no {FLOOR} row on {split} {pool}, the do-nothing floor every hopper row is read "
+                    f"against (hcp-bench sweep --algos {FLOOR} --splits {split} --preset cpu)"
+                )
         return written
+
+
+FLOOR = "zero-action"
+"""The row the hopper's are read against: a do-nothing policy earns about 1000 on many hoppers,
+which joint friction holds up (`leaderboard build` says where a board lacks it)."""
+
+
+def _without_floor(rows: Iterable[dict[str, Any]]) -> list[tuple[str, str]]:
+    """(split, pool) of the hopper rows with no `zero-action` row beside them."""
+    pools = {(row["split"], row["pool"]) for row in rows if row["task"] == "hopper"}
+    floors = {(row["split"], row["pool"]) for row in rows if row["task"] == "hopper" and row["algorithm"] == FLOOR}
+    return sorted(pools - floors)
 
 
 def _key(row: dict[str, Any]) -> tuple:

@@ -261,3 +261,25 @@ def test_a_run_resumed_at_other_commits_names_them_all(tmp_path):
     (directory / "run.json").write_text(json.dumps({**run, "resumes": resumes}))
     (row,) = leaderboard_rows(tmp_path)
     assert row["git_commit"] == "abc123 def456"
+
+
+def test_a_hopper_board_without_the_do_nothing_floor_says_so(tmp_path):
+    from hcp_bench.leaderboard.build import build
+
+    def hopper_run(name, algorithm):
+        directory = _fake_run(tmp_path / "runs", name, 0, [900.0, 1100.0], algorithm=algorithm, pool="test:hopper")
+        info = json.loads((directory / "run.json").read_text())
+        (directory / "run.json").write_text(json.dumps({**info, "split": "hopper", "task": "hopper"}))
+        evaluation = json.loads((directory / "evaluation.json").read_text())
+        evaluation["results"][0]["metric"] = "return"
+        (directory / "evaluation.json").write_text(json.dumps(evaluation))
+
+    hopper_run("ppo", "ppo")
+    said = []
+    build(tmp_path / "runs", tmp_path / "boards", report=said.append)
+    (line,) = said
+    assert "no zero-action row on hopper test:hopper" in line and "--algos zero-action --splits hopper" in line
+    hopper_run("floor", "zero-action")
+    said.clear()
+    build(tmp_path / "runs", tmp_path / "boards", report=said.append)
+    assert said == []

@@ -47,9 +47,14 @@ from hcp_bench.envs.goal_env import GoalEnv
 
 # 1/s^2 per joint: 17 rad/s of bandwidth, a continuous-time gain. The torque is held for one
 # control period (`env.physics.control_period`), so it needs a rate well above 17 rad/s: at the
-# default 50 Hz one period is 0.35 rad of it; below about 10 Hz it would no longer be stable.
+# default 50 Hz one period is 0.35 rad of it.
 POSITION_GAIN = 300.0
 VELOCITY_GAIN = 2.0 * np.sqrt(POSITION_GAIN)
+MAX_CONTROL_PERIOD = 1.0 / np.sqrt(POSITION_GAIN)
+"""Seconds: the longest control period at which this PD law, its torque held over the period,
+is stable on a joint the mass-matrix feed-forward has made a unit double integrator (the
+discrete loop's spectral radius reaches 1 at T = 1/sqrt(Kp), 58 ms, 17 Hz; 0.77 at 50 Hz).
+The oracle refuses an env with a longer one."""
 FRICTION_WIDTH = 0.002  # rad of joint error over which the friction feed-forward turns on
 TRANSIT_HEIGHT = 0.06  # m above the table top, at least, for moving across it
 APPROACH_HEIGHT = 0.015  # m above the table top where the insertion starts
@@ -95,6 +100,12 @@ class OracleController:
         self.env: GoalEnv = env.unwrapped
         if not isinstance(self.env, GoalEnv):
             raise ValueError("the oracle controls the manipulator tasks (Reacher, PegInsertion)")
+        period = self.env.physics.control_period
+        if period >= MAX_CONTROL_PERIOD:
+            raise ValueError(
+                f"the oracle's gains need a control period under {MAX_CONTROL_PERIOD * 1000:.1f} ms "
+                f"({1 / MAX_CONTROL_PERIOD:.1f} Hz); this env's is {period * 1000:.1f} ms"
+            )
         self.peg = self.env.task.startswith("peg")
         self.seed = seed
         self.rng = np.random.default_rng(seed)

@@ -156,3 +156,26 @@ def test_stall_time_is_read_from_the_env_control_period():
         env = gymnasium.make("hcp_bench/Reacher-v0", robot=nominal_spec("I"), physics=physics)
         assert OracleController(env).stall_steps == steps
         env.close()
+
+
+def test_the_gains_are_stable_below_the_longest_control_period_and_the_oracle_refuses_a_longer_one():
+    """Independently of the controller: a unit double integrator under u = -Kp x - Kd v, u held
+    for T (zero-order hold), is stable while the spectral radius of its step map is below 1."""
+    from hcp_bench.control.oracle import MAX_CONTROL_PERIOD, POSITION_GAIN, VELOCITY_GAIN
+    from hcp_bench.sim import PhysicsSettings
+
+    def radius(period):
+        step = np.array([[1.0, period], [0.0, 1.0]])
+        held = np.array([[period**2 / 2], [period]])
+        return max(abs(np.linalg.eigvals(step - held @ np.array([[POSITION_GAIN, VELOCITY_GAIN]]))))
+
+    assert radius(0.02) < 0.8 and radius(0.98 * MAX_CONTROL_PERIOD) < 1.0 < radius(1.02 * MAX_CONTROL_PERIOD)
+    for substeps, refused in ((25, False), (29, True)):  # 50 ms and 58 ms
+        physics = PhysicsSettings(substeps=substeps)
+        env = gymnasium.make("hcp_bench/Reacher-v0", robot=nominal_spec("I"), physics=physics)
+        if refused:
+            with pytest.raises(ValueError, match="control period under 57.7 ms"):
+                OracleController(env)
+        else:
+            OracleController(env)
+        env.close()

@@ -218,7 +218,14 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     parts = set(args.only.split(","))
-    print(f"torch {torch.__version__}, one thread")
+    import platform
+
+    import stable_baselines3
+
+    from hcp_bench.runner.train import _machine, git_commit
+
+    print(f"{_machine('cpu')}; Python {platform.python_version()}, torch {torch.__version__} (one thread), ", end="")
+    print(f"Stable-Baselines3 {stable_baselines3.__version__}; hcp-bench at {git_commit()}")
     if "step" in parts:
         rate = matrix_rate()
         floor = 2 * step_multiply_adds() / rate

@@ -806,16 +806,25 @@ def _machine(device: str) -> str:
     return text
 
 
-def git_commit() -> str | None:
-    """The commit of the hcp-bench checkout that runs (with `+dirty` if it has changes), if any."""
+OUTPUT_FOLDERS = ("leaderboards",)
+"""Folders of the checkout that hold what runs write, not code: a change there (a sweep's
+`--boards leaderboards` writing into the checkout it runs from) does not make it `+dirty`."""
+
+
+def git_commit(root: Path | None = None) -> str | None:
+    """The commit of the hcp-bench checkout that runs (with `+dirty` if it has changes outside
+    `OUTPUT_FOLDERS`, untracked files included), if any."""
     import subprocess
 
-    root = Path(__file__).resolve().parents[2]
+    root = root or Path(__file__).resolve().parents[2]
+    outside = ["--", ".", *(f":(exclude){folder}" for folder in OUTPUT_FOLDERS)]
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True
         ).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=root, capture_output=True, text=True).stdout
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", *outside], cwd=root, capture_output=True, text=True
+        ).stdout
     except (OSError, subprocess.CalledProcessError):
         return None
     return commit + ("+dirty" if dirty.strip() else "")

@@ -1,6 +1,7 @@
 """`hcp-bench run`: a registered algorithm trained on a split's training pool, saved with its provenance."""
 
 import json
+import re
 
 import pytest
 
@@ -530,3 +531,29 @@ def test_cuda_asked_for_where_torch_sees_none_is_one_line(tmp_path, capsys, monk
 def test_resume_refuses_options_it_would_ignore(tmp_path, capsys):
     assert main(["run", "--resume", str(tmp_path), "--episodes", "5", "--seed", "3"]) == 2
     assert "--episodes, --seed cannot change it" in capsys.readouterr().err
+
+
+def test_a_checkout_is_dirty_with_changed_or_new_code_but_not_with_the_boards_a_sweep_writes(tmp_path):
+    import subprocess
+
+    from hcp_bench.runner.train import git_commit
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / "module.py").write_text("x = 1\n")
+    (tmp_path / "leaderboards").mkdir()
+    (tmp_path / "leaderboards" / "reacher.csv").write_text("task\n")
+    git("add", ".")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "start")
+    clean = git_commit(tmp_path)
+    assert re.fullmatch(r"[0-9a-f]{40}", clean)
+    (tmp_path / "leaderboards" / "peg-fixed.csv").write_text("task\n")  # a sweep's --boards leaderboards
+    (tmp_path / "leaderboards" / "reacher.csv").write_text("task\nreacher\n")
+    assert git_commit(tmp_path) == clean
+    (tmp_path / "plugin.py").write_text("y = 2\n")  # new code changes what runs
+    assert git_commit(tmp_path) == clean + "+dirty"
+    (tmp_path / "plugin.py").unlink()
+    (tmp_path / "module.py").write_text("x = 2\n")
+    assert git_commit(tmp_path) == clean + "+dirty"

@@ -338,8 +338,9 @@ def _plot(args: argparse.Namespace) -> None:
 
         with reading_user_input():  # an unknown split or pool, with the closest names
             split = load_split(args.split)
-            if args.kind == "curves" and args.pool not in (None, "val"):
-                args.pool = split.pool_named(args.pool, among=split.test, kind="test pool")
+            if args.kind == "curves" and args.pool is not None:  # val, or a test pool, in either case
+                among = ("val", *split.test)
+                args.pool = split.pool_named(args.pool, among=among, kind="validation or test pool")
     with reading_user_input(nothing_to_plot):  # no matching runs, a broken file among them
         if args.kind == "curves":
             path = plots.learning_curves(Path(args.runs), args.split, out, pool=args.pool or "val")

@@ -47,10 +47,9 @@ def _runs(runs: Path, split: str | None = None):
     """(directory, run.json, its line's label) of the runs under `runs` (of `split`); a
     DuplicateSeed where two would draw as the same seed of one line.
 
-    A line (or a bar) is one algorithm at one preset, budget and config, as a leaderboard row
-    is: seed 0 at `smoke` and seed 0 at `cpu` are two lines, not one seed claimed twice. The
-    label is the algorithm's name, with the preset and budget (and the config's hash where
-    those agree) only where one algorithm has several lines."""
+    A line (or a bar) is one algorithm on one task at one preset, budget and config, as a
+    leaderboard row is: seed 0 at `smoke` and seed 0 at `cpu` are two lines, not one seed claimed twice. The
+    label is the algorithm's name, with what tells its lines apart where it has several."""
     from hcp_bench.leaderboard.build import claim_seed
 
     found = [(path.parent, read_json(path)) for path in sorted(Path(runs).glob("**/run.json"))]
@@ -65,29 +64,36 @@ def _runs(runs: Path, split: str | None = None):
 
 
 def _arm(info: dict) -> tuple:
+    """(algorithm, task, preset, episodes, steps, config hash): what one line stands for."""
     from hcp_bench.leaderboard.build import config_sha256
 
     budget = info.get("budget") or {}
+    config = config_sha256(info.get("config", {}))
     return (
         info.get("algorithm"),
+        info.get("task"),
         info.get("preset"),
         budget.get("episodes"),
         budget.get("steps"),
-        config_sha256(info.get("config", {})),
+        config,
     )
 
 
 def _labels(arms: list[tuple]) -> dict[tuple, str]:
+    """Each arm's label: its algorithm, with what tells it from the algorithm's other arms
+    (the task; the preset and budget; the config's hash)."""
     labels = {}
-    for arm in arms:
-        algorithm, preset, episodes, steps, config = arm
+    for arm in set(arms):
+        algorithm, task, preset, episodes, steps, config = arm
         siblings = {other for other in arms if other[0] == algorithm}
-        if len(siblings) == 1:
-            labels[arm] = algorithm
-            continue
-        budget = f"{episodes} episodes" if episodes is not None else f"{steps} steps"
-        same_budget = [other for other in siblings if other[1:4] == arm[1:4]]
-        labels[arm] = f"{algorithm} ({preset}, {budget}" + (f", config {config[:7]})" if len(same_budget) > 1 else ")")
+        parts = []
+        if len({other[1] for other in siblings}) > 1:
+            parts.append(str(task))
+        if len({other[2:5] for other in siblings}) > 1:
+            parts.append(f"{preset}, {episodes} episodes" if episodes is not None else f"{preset}, {steps} steps")
+        if len({other[1:5] for other in siblings}) < len(siblings):  # alike but for the config
+            parts.append(f"config {config[:7]}")
+        labels[arm] = f"{algorithm} ({', '.join(parts)})" if parts else algorithm
     return labels
 
 

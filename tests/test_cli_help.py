@@ -42,3 +42,15 @@ def test_robot_types_are_accepted_in_either_case(tmp_path, capsys):
     assert main(["robots", "sample", "--type", "e", "--count", "1", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "E-s0-0000.json").exists()
     assert main(["robots", "sample", "--type", "FETCH_LIKE", "--count", "1", "--out", str(tmp_path)]) == 0
+
+
+def test_the_command_line_loads_no_simulator_or_torch_before_a_command_needs_them():
+    """`hcp-bench --help` and `algos list` start in a moment: importing the command line pulls in
+    neither PyBullet, Pinocchio, torch nor matplotlib."""
+    import subprocess
+    import sys
+
+    heavy = ("pybullet", "pinocchio", "torch", "matplotlib")
+    code = f"import sys, hcp_bench.cli; print([m for m in {heavy!r} if m in sys.modules])"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]"

@@ -41,8 +41,11 @@ def test_zero_shot_curves_come_from_the_runs_that_scored_the_pool(tmp_path, caps
     out = tmp_path / "zero-shot-curves.png"
     argv = ["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]
     assert main([*argv, "--pool", "test:E"]) == 0 and _drawn(out)
+    assert main([*argv, "--pool", "test:e"]) == 0 and main([*argv, "--pool", "VAL"]) == 0  # either case
     assert main([*argv, "--pool", "test:A"]) == 2
     assert "run --zero-shot test:A" in capsys.readouterr().err
+    assert main([*argv, "--pool", "train"]) == 2
+    assert "no validation or test pool 'train'" in capsys.readouterr().err
 
 
 def test_damping_violins_show_each_damping_range(tmp_path):
@@ -122,6 +125,14 @@ def test_one_algorithm_at_two_budgets_draws_two_lines_not_a_seed_claimed_twice(t
     _with_progress(_fake_run(tmp_path, "ddpg", 0, [0.1], algorithm="ddpg-her"), [(100, 0.0)])
     labels = sorted(label for _, _, label in _runs(tmp_path, "reacher-E"))
     assert labels == ["ddpg-her", "hcp-e (cpu, 100 episodes)", "hcp-e (cpu, 300 episodes)"]
+    other_task = _fake_run(tmp_path / "peg", "seed0", 0, [0.3], algorithm="ddpg-her")  # a split with two tasks
+    info = json.loads((other_task / "run.json").read_text())
+    (other_task / "run.json").write_text(json.dumps({**info, "task": "peg-fixed"}))
+    assert sorted(label for _, _, label in _runs(tmp_path, "reacher-E"))[:2] == [
+        "ddpg-her (peg-fixed)",
+        "ddpg-her (reacher)",
+    ]
+    other_task.joinpath("run.json").unlink()
     out = tmp_path / "curves.png"
     assert main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 0
     assert _drawn(out)

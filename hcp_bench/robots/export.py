@@ -27,10 +27,7 @@ import numpy as np
 
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import render_urdf
-from hcp_bench.sim.settings import PhysicsSettings
 
-TIME_STEP = PhysicsSettings().time_step
-"""Seconds per MuJoCo step in the MJCF: PyBullet's, read from the one settings object."""
 GRAVITY = -9.81
 
 
@@ -108,8 +105,11 @@ def urdf_to_mjcf(
         )
     )
     ElementTree.SubElement(model, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
+    from hcp_bench.sim.settings import PhysicsSettings  # here: hcp_bench.sim imports PyBullet
+
+    time_step = PhysicsSettings().time_step  # seconds per MuJoCo step: PyBullet's, from the one settings object
     ElementTree.SubElement(
-        model, "option", timestep=repr(TIME_STEP), gravity=f"0 0 {GRAVITY!r}", integrator="implicitfast"
+        model, "option", timestep=repr(time_step), gravity=f"0 0 {GRAVITY!r}", integrator="implicitfast"
     )
     defaults = ElementTree.SubElement(model, "default")
     visual = ElementTree.SubElement(defaults, "default", attrib={"class": "visual"})

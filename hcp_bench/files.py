@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -12,7 +13,10 @@ from pathlib import Path
 from typing import Any
 
 TEMPORARY_SUFFIX = ".tmp"
-"""`atomic_path`'s temporary files are `.NAME.XXXXXXXX.tmp`, beside the file NAME they become."""
+"""`atomic_path`'s temporary files are `.NAME.XXXXXXXX.tmp`, beside the file NAME they become
+(its first `NAME_IN_TEMPORARY` characters; XXXXXXXX is `tempfile`'s random part)."""
+NAME_IN_TEMPORARY = 40
+_TEMPORARY = re.compile(r"\..+\.[a-z0-9_]{8}" + re.escape(TEMPORARY_SUFFIX))
 
 
 @contextmanager
@@ -26,7 +30,8 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=TEMPORARY_SUFFIX)
+    prefix = f".{path.name[:NAME_IN_TEMPORARY]}."  # capped: a long name must not pass the system's limit
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=TEMPORARY_SUFFIX)
     os.close(handle)
     try:
         yield Path(temporary)
@@ -44,7 +49,8 @@ def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
     """Removes the temporary files `atomic_path` left in `folder` (not below it) when its
     process was killed mid-write (a checkpoint's can be hundreds of MB); the removed paths.
     Only for a folder no other process is writing to: a live write's file would go too."""
-    stale = [path for path in Path(folder).glob(f".*{TEMPORARY_SUFFIX}") if path.is_file()]
+    stale = [path for path in Path(folder).glob(f".*{TEMPORARY_SUFFIX}") if _TEMPORARY.fullmatch(path.name)]
+    stale = [path for path in stale if path.is_file()]
     for path in stale:
         path.unlink(missing_ok=True)
     return stale

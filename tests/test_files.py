@@ -1,5 +1,7 @@
 """`atomic_path`: a file is replaced whole or not at all."""
 
+import signal
+
 import pytest
 
 from hcp_bench.files import atomic_path, remove_stale_temporaries
@@ -23,6 +25,14 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
     assert path.read_text() == "old" and list(tmp_path.iterdir()) == [path]
 
 
+def test_a_long_name_is_cut_in_the_temporary_so_the_write_stays_within_the_limit(tmp_path):
+    path = tmp_path / ("r" * 240 + ".json")  # 245 characters: a temporary with the whole name would pass 255
+    with atomic_path(path) as temporary:
+        assert len(temporary.name) < 60
+        temporary.write_text("new")
+    assert path.read_text() == "new"
+
+
 def killed_mid_write(path):
     """Writes half of `path` through `atomic_path` in a process killed (SIGKILL) inside the
     block, as a run killed while it saves a checkpoint; the files it left beside `path`."""
@@ -42,16 +52,18 @@ def killed_mid_write(path):
     return sorted(set(path.parent.iterdir()) - before)
 
 
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="no SIGKILL on this system")
 def test_a_write_killed_mid_block_leaves_a_temporary_that_names_its_file_and_is_removed_later(tmp_path):
     path = tmp_path / "checkpoint.pt"
     path.write_bytes(b"old")
     (left,) = killed_mid_write(path)
     assert left.name.startswith(".checkpoint.pt.") and left.read_bytes() == b"half" and path.read_bytes() == b"old"
     (tmp_path / "notes.tmp").write_text("the user's")  # not atomic_path's: kept
+    (tmp_path / ".notes.tmp").write_text("the user's, hidden")
     (tmp_path / "tested").mkdir()
     (below,) = killed_mid_write(tmp_path / "tested" / "test-E.json")  # another folder's: kept
     assert remove_stale_temporaries(tmp_path) == [left]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["checkpoint.pt", "notes.tmp", "tested"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".notes.tmp", "checkpoint.pt", "notes.tmp", "tested"]
     assert below.exists()
 
 

@@ -68,9 +68,12 @@ class Split:
         pools = tuple(self.pools if among is None else among)
         if name in pools:
             return name
-        folded = {pool.casefold(): pool for pool in pools}
-        if name.casefold() in folded:
-            return folded[name.casefold()]
+        matches = [pool for pool in pools if pool.casefold() == name.casefold()]
+        if len(matches) == 1:
+            return matches[0]
+        if matches:  # a split whose pool names differ in case only (none of ours)
+            either = " or ".join(matches)
+            raise ValueError(f"split {self.name!r}: {name!r} could be {either}; write it as the split does")
         raise self._no_pool(name, pools, kind)
 
     def _no_pool(self, name: str, pools: Sequence[str] | None = None, kind: str = "pool") -> ValueError:

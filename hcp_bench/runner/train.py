@@ -813,21 +813,24 @@ OUTPUT_FOLDERS = ("leaderboards",)
 
 def git_commit(root: Path | None = None) -> str | None:
     """The commit of the hcp-bench checkout that runs (with `+dirty` if it has changes outside
-    `OUTPUT_FOLDERS`, untracked files included), if any."""
+    `OUTPUT_FOLDERS`, untracked files included), if any: None where hcp-bench is not a
+    checkout's own (installed into another project's tree) or git cannot say."""
     import subprocess
 
-    root = root or Path(__file__).resolve().parents[2]
+    root = (root or Path(__file__).resolve().parents[2]).resolve()
     outside = ["--", ".", *(f":(exclude){folder}" for folder in OUTPUT_FOLDERS)]
+
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=root, capture_output=True, text=True, check=True).stdout.strip()
+
     try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", *outside], cwd=root, capture_output=True, text=True
-        ).stdout
+        if Path(git("rev-parse", "--show-toplevel")).resolve() != root:
+            return None
+        commit = git("rev-parse", "HEAD")
+        dirty = git("status", "--porcelain", "--untracked-files=normal", *outside)
     except (OSError, subprocess.CalledProcessError):
         return None
-    return commit + ("+dirty" if dirty.strip() else "")
+    return commit + ("+dirty" if dirty else "")
 
 
 def _package_versions() -> dict[str, str]:

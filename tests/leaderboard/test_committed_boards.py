@@ -31,10 +31,11 @@ def test_every_committed_row_is_a_full_protocol_run_of_a_clean_commit_on_todays_
         assert row["task"] == path.stem and row["pool"] in load_split(row["split"]).test
         assert row["split_sha256"] == split_sha256(row["split"])  # the frozen split it was tested on
         assert row["bank_sha256"] == load_split(row["split"]).bank_sha256
-        assert re.fullmatch(r"[0-9a-f]{40}", row["git_commit"]), row["git_commit"]  # no +dirty tree
+        commits = row["git_commit"].split()  # a resumed run names each commit it ran at
+        assert commits and all(re.fullmatch(r"[0-9a-f]{40}", c) for c in commits), row["git_commit"]  # none +dirty
         assert row["command"].startswith("hcp-bench run --algo ") and f"--split {row['split']}" in row["command"]
         assert (int(row["trials"]), int(row["robots"])) == (10, 100)  # the paper's protocol
-        assert int(row["seeds"]) == len(row["seed_list"].split(";")) >= 1
+        assert int(row["seeds"]) == len(row["seed_list"].split()) >= 1
         if row["metric"] == "success":
             assert 0.0 <= float(row["mean"]) <= 1.0
 

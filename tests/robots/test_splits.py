@@ -64,3 +64,13 @@ def test_a_pool_name_takes_its_type_in_either_case_and_a_wrong_one_is_shown_the_
     assert "train" not in str(raised.value)
     with pytest.raises(ValueError, match=r"no pool 'tset:e'.*did you mean test:E"):
         load_split("reacher-E").pool_named("tset:e")
+
+
+def test_pool_names_that_differ_in_case_only_are_not_guessed_between():
+    import dataclasses
+
+    split = load_split("reacher-E")
+    odd = dataclasses.replace(split, test={**split.test, "test:e": split.test["test:E"]})
+    assert odd.pool_named("test:E") == "test:E" and odd.pool_named("test:e") == "test:e"
+    with pytest.raises(ValueError, match="'TEST:E' could be test:E or test:e"):
+        odd.pool_named("TEST:E")

@@ -546,7 +546,7 @@ def test_a_checkout_is_dirty_with_changed_or_new_code_but_not_with_the_boards_a_
     (tmp_path / "leaderboards").mkdir()
     (tmp_path / "leaderboards" / "reacher.csv").write_text("task\n")
     git("add", ".")
-    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "start")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "-c", "commit.gpgsign=false", "commit", "-qm", "start")
     clean = git_commit(tmp_path)
     assert re.fullmatch(r"[0-9a-f]{40}", clean)
     (tmp_path / "leaderboards" / "peg-fixed.csv").write_text("task\n")  # a sweep's --boards leaderboards
@@ -557,3 +557,10 @@ def test_a_checkout_is_dirty_with_changed_or_new_code_but_not_with_the_boards_a_
     (tmp_path / "plugin.py").unlink()
     (tmp_path / "module.py").write_text("x = 2\n")
     assert git_commit(tmp_path) == clean + "+dirty"
+    git("config", "status.showUntrackedFiles", "no")  # a user's setting does not hide new code
+    (tmp_path / "module.py").write_text("x = 1\n")
+    (tmp_path / "plugin.py").write_text("y = 2\n")
+    assert git_commit(tmp_path) == clean + "+dirty"
+    inside = tmp_path / "vendor"  # hcp-bench installed into another project's tree: not its commit
+    inside.mkdir()
+    assert git_commit(inside) is None

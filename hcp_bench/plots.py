@@ -2,7 +2,7 @@
 
 - `learning_curves(runs, split, pool="val")`: the validation score of `progress.csv` (or, for
   a test pool, its zero-shot column from `run --zero-shot`) against episodes (or steps), one
-  line per algorithm (per preset, budget and config where one algorithm has several): the
+  line per algorithm (per task, preset, budget and config where one algorithm has several): the
   mean over its seeds, with a band from the lowest to the highest seed where there are
   several (seeds are compared at the x values they share).
 - `zero_shot(runs, split)`: the final test of `evaluation.json`, one group of bars per test
@@ -48,8 +48,9 @@ def _runs(runs: Path, split: str | None = None):
     DuplicateSeed where two would draw as the same seed of one line.
 
     A line (or a bar) is one algorithm on one task at one preset, budget and config, as a
-    leaderboard row is: seed 0 at `smoke` and seed 0 at `cpu` are two lines, not one seed claimed twice. The
-    label is the algorithm's name, with what tells its lines apart where it has several."""
+    leaderboard row is: seed 0 at `smoke` and seed 0 at `cpu` are two lines, not one seed
+    claimed twice. The label is the algorithm's name, with what tells its lines apart where it
+    has several."""
     from hcp_bench.leaderboard.build import claim_seed
 
     found = [(path.parent, read_json(path)) for path in sorted(Path(runs).glob("**/run.json"))]

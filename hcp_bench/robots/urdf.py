@@ -83,13 +83,18 @@ def without_rotors(text: str) -> str:
     return _ROTOR_ELEMENTS.sub("", text)
 
 
+RENDER_FORMAT = 2
+"""Part of the cache key: 2 since the header names the template from the package, not by its
+absolute path (cached text of format 1 named the checkout that rendered it)."""
+
+
 @functools.lru_cache(maxsize=256)
 def _render(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
     """The rendered text, from the disk cache when these templates rendered it before.
 
     xacro takes about 0.15 s a robot, as long as a 200-step reacher episode's physics.
     """
-    key = repr((templates_version(), template, arguments))
+    key = repr((templates_version(), RENDER_FORMAT, template, arguments))
     return cached_text("urdf", key, lambda: _run_xacro(template, arguments))
 
 
@@ -100,7 +105,10 @@ def _run_xacro(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
     # xacro warns on stderr about nothing we control; keep the user's terminal clean.
     with redirect_stderr(io.StringIO()):
         document = xacro.process_file(str(path), mappings=dict(arguments))
-    return document.toprettyxml(indent="  ")
+    # xacro's header names the template's absolute path: name it from the package instead, so
+    # that a robot renders to the same text (and file name) in every checkout and machine, and a
+    # cache filled from one checkout holds what another would render
+    return document.toprettyxml(indent="  ").replace(str(path), f"{templates_dir().name}/{template}")
 
 
 @functools.cache

@@ -49,8 +49,8 @@ def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
     """Removes the temporary files `atomic_path` left in `folder` (not below it) when its
     process was killed mid-write (a checkpoint's can be hundreds of MB); the removed paths.
     Only for a folder no other process is writing to: a live write's file would go too."""
-    stale = [path for path in Path(folder).glob(f".*{TEMPORARY_SUFFIX}") if _TEMPORARY.fullmatch(path.name)]
-    stale = [path for path in stale if path.is_file()]
+    found = Path(folder).glob(f".*{TEMPORARY_SUFFIX}")  # nothing where the folder is not there
+    stale = [path for path in found if _TEMPORARY.fullmatch(path.name) and path.is_file()]
     for path in stale:
         path.unlink(missing_ok=True)
     return stale

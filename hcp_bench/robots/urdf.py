@@ -108,7 +108,7 @@ def _run_xacro(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
     # xacro's header names the template's absolute path: name it from the package instead, so
     # that a robot renders to the same text (and file name) in every checkout and machine, and a
     # cache filled from one checkout holds what another would render
-    return document.toprettyxml(indent="  ").replace(str(path), f"{templates_dir().name}/{template}")
+    return document.toprettyxml(indent="  ").replace(str(path), f"{path.parent.name}/{template}")
 
 
 @functools.cache

@@ -306,7 +306,11 @@ def write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
 
 
 def build(
-    runs: Path = Path("runs"), out: Path = Path("leaderboards"), report: Callable[[str], None] = print
+    runs: Path = Path("runs"),
+    out: Path = Path("leaderboards"),
+    report: Callable[[str], None] = print,
+    *,
+    check_floor: bool = True,
 ) -> dict[str, Path]:
     """Writes `out/<task>.csv` from the finished runs under `runs`; task -> path.
 
@@ -315,6 +319,9 @@ def build(
     board's when it holds all of that row's seeds; one with fewer (seed 5 rebuilt from a new
     folder, where the board has seeds 0-4 from another) leaves the board's row as it is, and
     `report` says so: build from a folder holding every seed to replace it.
+
+    With `check_floor`, `report` names each hopper pool without its `zero-action` floor (a
+    sweep builds after every run and checks once, at its end).
     """
     out = Path(out)
     with locked(out):
@@ -336,7 +343,7 @@ def build(
                 merged[_key(row)] = row
             write_rows(path, sorted(merged.values(), key=lambda row: _sort_key(_key(row))))
             written[task] = path
-            for split, pool in _without_floor(merged.values()):
+            for split, pool in _without_floor(merged.values()) if check_floor else ():
                 report(
                     f"{path}: no {FLOOR} row on {split} {pool}, the do-nothing floor every hopper row is read "
                     f"against (hcp-bench sweep --algos {FLOOR} --splits {split} --preset cpu)"
@@ -349,11 +356,21 @@ FLOOR = "zero-action"
 which joint friction holds up (`leaderboard build` says where a board lacks it)."""
 
 
+FLOOR_KEY = ("split", "pool", "trials", "robots", "split_sha256", "bank_sha256")
+"""What a floor row shares with the rows it is read against: the same robots under the same
+protocol (a smoke run's 2 x 2 `zero-action` is no floor for a 10 x 100 row)."""
+
+
 def _without_floor(rows: Iterable[dict[str, Any]]) -> list[tuple[str, str]]:
-    """(split, pool) of the hopper rows with no `zero-action` row beside them."""
-    pools = {(row["split"], row["pool"]) for row in rows if row["task"] == "hopper"}
-    floors = {(row["split"], row["pool"]) for row in rows if row["task"] == "hopper" and row["algorithm"] == FLOOR}
-    return sorted(pools - floors)
+    """(split, pool) of the hopper rows with no `zero-action` row of the same robots and
+    protocol beside them."""
+    hopper = [row for row in rows if row["task"] == "hopper"]
+    floors = {_floor_key(row) for row in hopper if row["algorithm"] == FLOOR}
+    return sorted({(row["split"], row["pool"]) for row in hopper if _floor_key(row) not in floors})
+
+
+def _floor_key(row: dict[str, Any]) -> tuple[str, ...]:
+    return tuple(str(row.get(field, "")) for field in FLOOR_KEY)
 
 
 def _key(row: dict[str, Any]) -> tuple:

@@ -185,7 +185,7 @@ def sweep(
     def gathered(outcome: dict[str, Any]) -> None:
         if boards is not None and outcome["status"] == "finished":
             try:
-                build(Path(requests[0].out), Path(boards), report)
+                build(Path(requests[0].out), Path(boards), report, check_floor=False)  # checked at the end
             except (BrokenFile, DuplicateSeed) as error:  # another run's doing: the runs go on, the last build raises
                 report(f"leaderboards not built: {error}")
 

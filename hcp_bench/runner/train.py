@@ -382,14 +382,23 @@ def file_sha256(path: Path) -> str:
 def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool = False) -> Path:
     """Trains a reopened run on to its budget and tests it; its directory."""
     counts = _counts(run.algorithm)
-    episodes, steps = counts.get("episodes", "?"), counts.get("steps", "?")
     for folder in (run.directory, run.directory / TESTED):  # a kill mid-write left these
         remove_stale_temporaries(folder)
     # the curve agrees with the checkpoint from here on
     write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
     record_resume(run.directory, counts, run.plan.request.device)
-    report(f"resuming {run.directory} at episode {episodes}, step {steps}")
+    report(f"resuming {run.directory} {_resumed_at(run.algorithm, counts)}")
     return _continue(run.algorithm, run.plan, run.directory, run.rows, report, bar)
+
+
+def _resumed_at(algorithm: Algorithm, counts: dict[str, int]) -> str:
+    """Where a resumed run goes on from, in words: its counts, or its final test for a
+    reference row, which trains nothing."""
+    if not algorithm.learns:
+        return "at its final test (it trains nothing)"
+    if not counts:
+        return "at its last checkpoint (the algorithm keeps no count of episodes or steps)"
+    return "at " + ", ".join(f"{unit[:-1]} {value}" for unit, value in counts.items())
 
 
 def record_resume(directory: Path, counts: dict[str, int], device: str = "auto") -> None:
@@ -502,9 +511,10 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     if not checkpointed:  # a reference row, which trains nothing
         save_checkpoint(algorithm, directory, unit, done)
     pools = pools_to_test(request.split)
+    to_run = [pool for pool in pools if stored_result(algorithm, request, plan.task, pool, directory) is None]
     tests = [
-        tested(algorithm, request, plan.task, pool, report, directory, bar=bar, pools_after=len(pools) - 1 - index)
-        for index, pool in enumerate(pools)
+        tested(algorithm, request, plan.task, pool, report, directory, bar=bar, pools_after=_after(pool, to_run))
+        for pool in pools
     ]
     results = [result for result, _ in tests]
     training_seconds = float(rows[-1]["wall_seconds"]) if rows else 0.0
@@ -560,22 +570,21 @@ def tested(
     same robots (reacher-E's and reacher-H's `test:A` are the same 1000 robots), which saves
     half or more of a reference sweep. The same trials, from a clean checkout only (a
     `+dirty` commit is never reused)."""
-    from hcp_bench.runner.evaluation import PoolResult, evaluate_pool
+    from hcp_bench.runner.evaluation import evaluate_pool
 
     sizes = request.sizes
-    own = Path(directory) / TESTED / f"{pool_file_name(pool)}.json" if directory is not None else None
-    tested_policy = {"counts": _counts(algorithm), "trials": sizes.test_trials, "robots": sizes.test_robots}
-    if own is not None and own.is_file():
-        before = read_json(own, TESTED_KEYS)
-        if before["policy"] == tested_policy:
+    own = _own_result_path(directory, pool)
+    tested_policy = _tested_policy(algorithm, request)
+    stored = stored_result(algorithm, request, task, pool, directory)
+    if stored is not None:
+        result, reused, where = stored
+        if where == own:
             report(f"{pool}: tested before the interruption ({own})")
-            return PoolResult.from_dict(before["result"]), before["reused"]
+            return result, reused
+        report(f"{pool}: reused {where} (the same robots, seeds and code)")
+        return _kept(own, result, tested_policy, reused=True), True
     key = _reuse_key(algorithm, request, task, pool)
     store = Path(request.out) / REUSED_RESULTS / f"{key}.json" if key else None
-    if store is not None and store.is_file():
-        result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
-        report(f"{pool}: reused {store} (the same robots, seeds and code)")
-        return _kept(own, result, tested_policy, reused=True), True
     from tqdm import tqdm
 
     line_due, started = _every(PLAIN_PROGRESS_SECONDS), time.perf_counter()
@@ -596,6 +605,39 @@ def tested(
     if store is not None:
         write_json(store, result.to_dict())
     return _kept(own, result, tested_policy, reused=False), False
+
+
+def stored_result(algorithm: Algorithm, request: RunRequest, task: str, pool: str, directory=None):
+    """The final test of `pool` as already written, with whether it was reused and the file
+    it was read from: the run's own `tested/` file for the policy at hand, else the shared
+    result of a reference row (`OUT/.reused-results/`); None where it must be run."""
+    from hcp_bench.runner.evaluation import PoolResult
+
+    own = _own_result_path(directory, pool)
+    if own is not None and own.is_file():
+        before = read_json(own, TESTED_KEYS)
+        if before["policy"] == _tested_policy(algorithm, request):
+            return PoolResult.from_dict(before["result"]), before["reused"], own
+    key = _reuse_key(algorithm, request, task, pool)
+    store = Path(request.out) / REUSED_RESULTS / f"{key}.json" if key else None
+    if store is not None and store.is_file():
+        result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
+        return result, True, store
+    return None
+
+
+def _own_result_path(directory, pool: str) -> Path | None:
+    return Path(directory) / TESTED / f"{pool_file_name(pool)}.json" if directory is not None else None
+
+
+def _tested_policy(algorithm: Algorithm, request: RunRequest) -> dict[str, Any]:
+    """What a run's `tested/` file names: the policy's counts and the protocol's size."""
+    return {"counts": _counts(algorithm), "trials": request.sizes.test_trials, "robots": request.sizes.test_robots}
+
+
+def _after(pool: str, to_run: list[str]) -> int:
+    """How many of the pools still to run come after `pool` (the time left counts those only)."""
+    return len(to_run) - 1 - to_run.index(pool) if pool in to_run else 0
 
 
 def pool_file_name(pool: str) -> str:

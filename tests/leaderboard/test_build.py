@@ -266,8 +266,8 @@ def test_a_run_resumed_at_other_commits_names_them_all(tmp_path):
 def test_a_hopper_board_without_the_do_nothing_floor_says_so(tmp_path):
     from hcp_bench.leaderboard.build import build
 
-    def hopper_run(name, algorithm):
-        directory = _fake_run(tmp_path / "runs", name, 0, [900.0, 1100.0], algorithm=algorithm, pool="test:hopper")
+    def hopper_run(name, algorithm, scores=(900.0, 1100.0)):
+        directory = _fake_run(tmp_path / "runs", name, 0, list(scores), algorithm=algorithm, pool="test:hopper")
         info = json.loads((directory / "run.json").read_text())
         (directory / "run.json").write_text(json.dumps({**info, "split": "hopper", "task": "hopper"}))
         evaluation = json.loads((directory / "evaluation.json").read_text())
@@ -279,6 +279,13 @@ def test_a_hopper_board_without_the_do_nothing_floor_says_so(tmp_path):
     build(tmp_path / "runs", tmp_path / "boards", report=said.append)
     (line,) = said
     assert "no zero-action row on hopper test:hopper" in line and "--algos zero-action --splits hopper" in line
+    said.clear()
+    build(tmp_path / "runs", tmp_path / "boards", report=said.append, check_floor=False)  # a sweep, between runs
+    assert said == []
+    hopper_run("smoke-floor", "zero-action", scores=[1000.0])  # one trial, not the ppo row's two: no floor for it
+    build(tmp_path / "runs", tmp_path / "boards", report=said.append)
+    (line,) = said
+    assert "no zero-action row on hopper test:hopper" in line
     hopper_run("floor", "zero-action")
     said.clear()
     build(tmp_path / "runs", tmp_path / "boards", report=said.append)

@@ -49,3 +49,34 @@ def test_nothing_is_reused_from_a_checkout_with_changes_or_for_a_learned_policy(
     assert _evaluation(tmp_path, "zero-action", "reacher-H")["reused_pools"] == []
     assert not (tmp_path / REUSED_RESULTS).exists()
     assert not get_algorithm("hcp-e").repeatable
+
+
+def test_the_time_left_counts_only_the_pools_still_to_run(tmp_path, monkeypatch):
+    """A sweep's second split tests its shared pools in no time: the final test's lines count
+    the pools it will really run, not every pool after this one."""
+    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
+    monkeypatch.setattr("hcp_bench.runner.train.PLAIN_PROGRESS_SECONDS", 0.0)  # a line after every episode
+    run_training(RunRequest(algorithm="zero-action", split="reacher-E", out=tmp_path), report=lambda line: None)
+    for stored in (tmp_path / REUSED_RESULTS).iterdir():  # two pools not yet tested from reacher-H's side
+        if json.loads(stored.read_text())["pool"] in ("test:C", "test:G"):
+            stored.unlink()
+    lines = []
+    run_training(RunRequest(algorithm="zero-action", split="reacher-H", out=tmp_path), report=lines.append)
+    testing = [line for line in lines if line.startswith("testing ")]
+    assert {line.split()[1] for line in testing} == {"test:C:", "test:G:"}
+    assert testing[0].endswith(" min left, 1 more pool after it")
+    assert testing[-1].startswith("testing test:G: ") and testing[-1].endswith(" min left")
+    assert sum("reused" in line for line in lines) == 7
+
+
+def test_a_resumed_reference_row_says_it_goes_on_with_its_final_test(tmp_path, capsys):
+    from hcp_bench.cli import main
+
+    argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    directory = tmp_path / "zero-action-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()
+    capsys.readouterr()
+    assert main(["run", "--resume", str(directory)]) == 0
+    out = capsys.readouterr().out
+    assert f"resuming {directory} at its final test (it trains nothing)" in out and "?" not in out

@@ -133,6 +133,14 @@ def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_boa
     assert "holds a run made otherwise (budget steps 1 there, 2 asked)" in capsys.readouterr().err
 
 
+def test_a_hopper_sweep_without_the_floor_says_so_once_at_its_end(tmp_path, capsys):
+    argv = ["sweep", "--algos", "random", "--splits", "hopper", "--seeds", "0-1", "--steps", "1", "--workers", "1"]
+    assert main([*argv, "--out", str(tmp_path / "runs"), "--boards", str(tmp_path / "boards")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    (warning,) = [line for line in lines if "no zero-action row on hopper test:hopper" in line]
+    assert lines.index(warning) > max(index for index, line in enumerate(lines) if line.endswith(": finished"))
+
+
 def test_a_sweep_stopped_after_its_first_run_keeps_that_runs_row(tmp_path):
     runs, boards = tmp_path / "runs", tmp_path / "boards"
     requests = sweep_requests(["zero-action"], ["hopper"], [0, 1], budget=Budget(steps=1), out=runs)

@@ -351,7 +351,7 @@ def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, 
     write_progress(directory, [*rows, extra], PROTOCOLS["smoke"].progress_fields())
     assert main(["run", "--resume", str(directory)]) == 0
     assert [row["episodes"] for row in read_progress(directory)] == ["5"]
-    assert "resuming" in capsys.readouterr().out
+    assert f"resuming {directory} at episode 5, step 1000" in capsys.readouterr().out
 
 
 def test_a_run_resumes_on_the_device_it_was_started_with_and_records_it(tmp_path, monkeypatch):

@@ -43,6 +43,35 @@ def test_acting_samples_what_the_policys_distribution_would_from_the_same_random
         expected_action = distribution.sample()
     assert torch.equal(action, expected_action) and torch.equal(value, expected_value)
     assert torch.equal(log_prob, distribution.log_prob(expected_action).sum(-1))
+    generator = torch.Generator().manual_seed(3)  # a collector's own generator: the same draw
+    assert torch.equal(model.act(inputs, generator)[0], expected_action)
+
+
+def _noise(algorithm, rollout) -> np.ndarray:
+    """The standard normal draws behind a rollout's actions, (steps, actors, action)."""
+    model = algorithm.model
+    with torch.no_grad():
+        mean = model.policy(torch.as_tensor(rollout["inputs"])).numpy()
+        return (rollout["actions"] - mean) / model.log_std.exp().numpy()
+
+
+def test_actors_in_different_processes_and_a_resumed_run_draw_new_noise(tmp_path):
+    """Forked workers inherit torch's global generator: each collector draws from its own,
+    seeded apart, and a resumed run does not replay its first rollout's noise."""
+    algorithm = PPO(_smoke(actors=2, workers=2), _hopper, seed=0)
+    first = _noise(
+        algorithm, algorithm._actor_pool().collect(algorithm.model, algorithm.model_args, None, {}, None, 8, 0.9)
+    )
+    assert len(algorithm._actors.processes) == 2
+    assert not np.allclose(first[:, 0], first[:, 1], atol=1e-3)  # one actor in each process
+    path = algorithm.save(tmp_path / "ppo.pt")
+    algorithm.close()
+    restored = PPO.load(path, _hopper)
+    again = _noise(
+        restored, restored._actor_pool().collect(restored.model, restored.model_args, None, {}, None, 8, 0.9)
+    )
+    restored.close()
+    assert not np.allclose(again, first, atol=1e-3)
 
 
 def test_advantages_are_gae_with_episode_ends_cutting_the_sums():

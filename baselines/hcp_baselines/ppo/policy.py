@@ -44,15 +44,18 @@ class ActorCritic(nn.Module):
     def forward(self, inputs: torch.Tensor) -> tuple[torch.distributions.Normal, torch.Tensor]:
         return self.distribution(inputs), self.value(inputs).squeeze(-1)
 
-    def act(self, inputs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def act(
+        self, inputs: torch.Tensor, generator: torch.Generator | None = None
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Sampled actions, their log-probabilities and the values for a batch of inputs:
-        what `forward`'s distribution gives from the same random state, computed by the same
-        operations without the modules' and the distribution's per-call overhead (which cost
-        two thirds of the policy's time in a rollout step of 4 actors)."""
+        what `forward`'s distribution gives from the same random state (`generator`'s, else
+        torch's global one), computed by the same operations without the modules' and the
+        distribution's per-call overhead (which cost two thirds of the policy's time in a
+        rollout step of 4 actors)."""
         with torch.no_grad():
             mean, value = _run(self.policy, inputs), _run(self.value, inputs).squeeze(-1)
             std = self.log_std.exp().expand_as(mean)
-            action = torch.normal(mean, std)
+            action = torch.normal(mean, std, generator=generator)
             log_prob = -((action - mean) ** 2) / (2 * std**2) - std.log() - _LOG_SQRT_2PI  # Normal.log_prob
         return action, log_prob.sum(-1), value
 

@@ -33,11 +33,16 @@ def flat_observation(observation: Any) -> np.ndarray:
 
 
 class Collector:
-    """Steps `envs` with a policy; keeps their episodes running between rollouts."""
+    """Steps `envs` with a policy; keeps their episodes running between rollouts.
+
+    Its exploration noise comes from its own torch generator, seeded with `seed` like its
+    reset seeds: collectors in forked workers would otherwise share the state of torch's
+    global generator they inherit, and draw the same noise."""
 
     def __init__(self, envs: Sequence[Any], seed: int) -> None:
         self.envs = list(envs)
         self.rng = np.random.default_rng(seed)
+        self.generator = torch.Generator().manual_seed(seed)
         self.robots: tuple | None = None
         self.next_robot = 0
         self.observations: list[np.ndarray] = []
@@ -78,7 +83,7 @@ class Collector:
         for _ in range(steps):
             step_rows = np.array([rows.get(robot_id, -1) for robot_id in self.robot_ids])
             inputs = np.stack(self.observations)
-            action, log_prob, value = model.act(_with_vectors(inputs, table, step_rows))
+            action, log_prob, value = model.act(_with_vectors(inputs, table, step_rows), self.generator)
             action, value = action.numpy(), value.numpy()
             rewards, dones = np.zeros(n), np.zeros(n)
             for index, env in enumerate(self.envs):

@@ -45,6 +45,13 @@ def test_hcp_bench_trains_the_plugin_through_its_command_line(tmp_path):
     observation, _ = env.reset(seed=0)
     assert gymnasium.spaces.Box(-1, 1, (7,)).contains(restored.act(observation))
     env.close()
+    from hcp_bench.algorithms import Budget
+
+    updates = restored.model._n_updates  # the replay is not in the checkpoint: it fills again first
+    restored.train(Budget(steps=5))  # HER raised here, sampling the empty buffer
+    assert restored.model._n_updates == updates
+    restored.train(Budget(steps=400))
+    assert restored.model.num_timesteps == 855 and restored.model._n_updates == updates + 5
 
 
 def test_the_plugin_reports_each_episode_and_stops_when_told():

@@ -119,8 +119,12 @@ class SacHer(Algorithm):
         return {"sb3_model_zip": torch.frombuffer(bytearray(buffer.getvalue()), dtype=torch.uint8)}
 
     def load_state_dict(self, state: dict) -> None:
+        """SB3's saved model, without its replay (SB3 saves that apart): the resumed run waits
+        `learning_starts` fresh steps before its next gradient step, as a new run does, since
+        HER cannot sample an empty buffer."""
         data = io.BytesIO(state["sb3_model_zip"].numpy().tobytes())
         self.model = SAC.load(data, env=self.env, device=self.device)
+        self.model.learning_starts = self.model.num_timesteps + self.config.learning_starts
 
 
 class _EachEpisode(BaseCallback):

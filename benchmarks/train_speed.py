@@ -20,8 +20,9 @@ minute to the next).
   500 episodes long (one per validation), so 20 is closer to a run than the 6 used before.
 - `ppo`: env steps per second while training on the nominal hopper, 8 actors, 256 steps per
   actor and rollout (Table 4 has 2048; shorter keeps the benchmark short, and both sides get
-  the same), 5 epochs of minibatches of 512: `ppo` (its actors in 2 worker processes) against
-  SB3 PPO with 8 envs in a `DummyVecEnv`.
+  the same), 5 epochs of minibatches of 512: `ppo` (its actors in 2 worker processes, its
+  default; and again in one process, `workers=1`, the resources SB3 has) against SB3 PPO with 8
+  envs in a `DummyVecEnv`.
 
 It prints each measurement and the ratio SB3 / ours (above 1: ours is faster).
 """
@@ -171,9 +172,10 @@ def sb3_episode(episodes: int = 3) -> float:
 PPO_ROLLOUT = 256
 
 
-def ours_ppo(rollouts: int = 2) -> float:
+def ours_ppo(rollouts: int = 2, workers: int = 2) -> float:
     ppo = get_algorithm("ppo")
-    algorithm = ppo(dataclasses.replace(ppo.preset("paper"), rollout_steps=PPO_ROLLOUT), hopper, seed=0)
+    config = dataclasses.replace(ppo.preset("paper"), rollout_steps=PPO_ROLLOUT, workers=workers)
+    algorithm = ppo(config, hopper, seed=0)
     algorithm.train(Budget(steps=1))  # starts the actors
     started = time.perf_counter()
     algorithm.train(Budget(steps=rollouts * 8 * PPO_ROLLOUT))
@@ -242,8 +244,10 @@ def main() -> None:
             f"SB3 / ours {sb3 / overlapped:.2f}"
         )
     if "ppo" in parts:
-        ours, sb3 = alternated([ours_ppo, sb3_ppo], args.repeats, keep=max)
+        in_process = functools.partial(ours_ppo, workers=1)
+        ours, alone, sb3 = alternated([ours_ppo, in_process, sb3_ppo], args.repeats, keep=max)
         print(f"PPO env steps/s while training: ours {ours:.0f}, SB3 {sb3:.0f}; ours / SB3 {ours / sb3:.2f}")
+        print(f"  ours in one process, as SB3's DummyVecEnv: {alone:.0f}; ours / SB3 {alone / sb3:.2f}")
 
 
 if __name__ == "__main__":

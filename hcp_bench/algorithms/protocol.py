@@ -83,8 +83,9 @@ Callback = Callable[[Progress], bool | None]
 
 class UnsupportedEnv(ValueError):
     """Raised by an algorithm's constructor for an env it cannot act on (DDPG+HER without a
-    goal): `hcp-bench run` reports it in one line before it writes anything. Any other error
-    from the constructor is a bug and keeps its traceback."""
+    goal), or a device its config cannot run on (DDPG+HER's forked explorer on CUDA):
+    `hcp-bench run` reports it in one line before it writes anything. Any other error from
+    the constructor is a bug and keeps its traceback."""
 
 
 class AlgorithmError(RuntimeError):

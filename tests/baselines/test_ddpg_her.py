@@ -81,6 +81,19 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
         assert torch.equal(value, resumed.actor.state_dict()[name]), name
 
 
+@pytest.mark.parametrize("during_warmup", [False, True], ids=["paper-as-the-authors", "cpu-as-measured"])
+def test_the_gradient_steps_start_after_the_warm_up_unless_the_config_says_during_it(during_warmup):
+    import dataclasses
+
+    ddpg = get_algorithm("hcp-e")  # as ddpg-her, with the kinematic vector this file's envs carry
+    assert ddpg.preset("paper").learn_during_warmup is False and ddpg.preset("cpu").learn_during_warmup is True
+    config = dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=2, learn_during_warmup=during_warmup)
+    algorithm = ddpg(config, _factory, seed=0)
+    losses = []
+    algorithm.train(Budget(episodes=3), callback=lambda progress: losses.append(progress.metrics["critic_loss"]))
+    assert [bool(np.isfinite(loss)) for loss in losses[:3]] == [during_warmup, during_warmup, True]
+
+
 def test_the_variants_are_one_implementation_configured():
     names = ("ddpg-her", "hcp-e", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random", "hcp-i")
     classes = {name: get_algorithm(name) for name in names}

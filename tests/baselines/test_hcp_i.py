@@ -51,7 +51,9 @@ def test_adapting_the_embedding_leaves_the_networks_and_the_training_vectors_as_
     networks, vectors = _network_parameters(algorithm), algorithm.embedding.vectors.detach().clone()
     new_robots = ["E-test-0000", "E-test-0001"]
     assert np.allclose(algorithm.robot_vector(new_robots[0]), vectors.mean(dim=0).numpy())  # before adapt: the mean
+    counters = (algorithm.episodes, algorithm.steps)
     algorithm.adapt(new_robots, episodes=1, mode="embedding")
+    assert (algorithm.episodes, algorithm.steps) == counters  # adaptation is not training
     assert all(torch.equal(a, b) for a, b in zip(networks, _network_parameters(algorithm)))
     assert torch.equal(vectors, algorithm.embedding.vectors.detach())
     fitted = algorithm.robot_vector(new_robots[0])

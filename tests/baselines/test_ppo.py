@@ -156,6 +156,20 @@ def test_hcp_i_ppo_trains_its_vectors_with_the_loss_and_adapts_new_robots_alone(
     algorithm.close()
 
 
+def test_hcp_i_ppo_updates_a_robot_without_a_vector_with_the_mean_it_acted_with():
+    from hcp_baselines.ppo.rollout import _with_vectors
+
+    hcp_i = get_algorithm("hcp-i-ppo")
+    algorithm = hcp_i(hcp_i.preset("smoke"), _pool_hopper, seed=0)
+    inputs, rows = np.zeros((3, algorithm.input_dim), dtype=np.float32), np.array([4, -1, 999])
+    acted = _with_vectors(inputs, algorithm._table()[0], rows)  # what the actors appended
+    updated = algorithm._inputs(torch.as_tensor(inputs), torch.as_tensor(rows))
+    assert torch.allclose(updated.detach(), acted)  # row -1 took the last robot's (row 999) before
+    updated[1].sum().backward()
+    assert algorithm.embedding.vectors.grad is None or not algorithm.embedding.vectors.grad.any()
+    algorithm.close()
+
+
 def test_an_error_in_an_actor_process_reaches_the_learner_with_its_traceback():
     def broken(index=0):
         env = _hopper()

@@ -33,6 +33,19 @@ def test_auto_uses_cuda_only_where_torch_sees_it(gpu, expected, monkeypatch):
     assert resolve_device("cpu") == "cpu"  # a device named is kept
 
 
+@pytest.mark.parametrize("device", ["cuda", "cuda:0"])
+def test_the_forked_explorer_is_refused_on_cuda_before_anything_is_built(device):
+    import dataclasses
+
+    from hcp_bench.algorithms import UnsupportedEnv
+
+    algorithm_class = get_algorithm("hcp-e")
+    config = dataclasses.replace(algorithm_class.preset("smoke"), overlap=True)
+    factory = training_env_factory(algorithm_class, "reacher-E", "reacher")
+    with pytest.raises(UnsupportedEnv, match="overlap plays episodes in a forked process"):
+        algorithm_class(config, factory, seed=0, device=device)
+
+
 def test_forked_workers_set_their_own_thread_count(tmp_path):
     """PPO's actor processes and DDPG+HER's overlap explorer set their thread count themselves,
     before they build their envs, whatever the process that forked them had."""

@@ -3,14 +3,17 @@
 Per episode (200 steps, one robot of the training pool): act with exploration (uniformly
 random actions for the first `warmup_episodes`; then a uniformly random action with
 probability `random_action`, else the actor's output plus N(0, `action_noise`)), store the
-episode the authors' HER way (`hcp_baselines.common.her`), then take `gradient_steps` steps:
+episode the authors' HER way (`hcp_baselines.common.her`), then (after the warm-up, as the
+authors' code does; from the first episode with `learn_during_warmup`) take `gradient_steps` steps:
 critic to r + gamma (1 - done) Q'(s', mu'(s')) with success as terminal, actor to maximise
 Q(s, mu(s)), targets updated softly with `tau`. The policy's input is the observation's joint
 state, achieved and desired goal, and the robot's `hardware` vector when the variant has one.
 
-`paper` is Table 3 exactly. `cpu` equals it: the paper's settings reach 80 % of the
-calibration goals within 3,000 episodes on seeds 0 and 1 (docs/algorithms.md), so nothing
-needed changing for two cores. `smoke` is a seconds-long run for tests.
+`paper` is Table 3 exactly, with the authors' code for what the table leaves out. `cpu`
+differs in one thing, `learn_during_warmup` (`CPU_CHANGES`): every figure of
+docs/algorithms.md was measured that way (the paper's other settings reach 80 % of the
+calibration goals within 3,000 episodes on seeds 0 and 1), before a review found that the
+authors start the gradient steps after the warm-up. `smoke` is a seconds-long run for tests.
 """
 
 from __future__ import annotations
@@ -48,6 +51,10 @@ class DdpgHerConfig:
     """Standard deviation of the Gaussian noise on the actor's action."""
     gradient_steps: int = 100
     """Gradient steps after each episode."""
+    learn_during_warmup: bool = False
+    """Take the gradient steps after the warm-up's episodes too. The authors' code (CODE
+    `HCP-E/ddpg.py`) starts them after the warm-up; `cpu` takes them from the first episode,
+    as every figure in docs/algorithms.md was measured."""
     hidden: tuple[int, ...] = (128, 256, 256)
     action_l2: float = 0.0
     """Penalty on the actor's squared output (OpenAI's HER uses 1.0; the reference none)."""
@@ -68,7 +75,11 @@ class DdpgHerConfig:
 
 
 PAPER = DdpgHerConfig()
-SMOKE = dict(warmup_episodes=1, gradient_steps=5, batch_size=32, buffer_size=20_000)
+CPU_CHANGES = dict(learn_during_warmup=True)
+"""`cpu`: `paper` with the gradient steps taken during the warm-up too (5,000 more on the first
+50 episodes' random actions), as the calibration and reacher-E figures were measured; `paper`
+as the authors' code, not measured here (docs/algorithms.md)."""
+SMOKE = dict(warmup_episodes=1, gradient_steps=5, batch_size=32, buffer_size=20_000, learn_during_warmup=True)
 """What the `smoke` presets change: a seconds-long run for tests."""
 EPISODE_STEPS = 200
 """Steps per episode of the manipulator tasks, when the env does not say."""
@@ -88,12 +99,17 @@ class DdpgHer(Algorithm):
     Config = DdpgHerConfig
     presets = {
         "paper": PAPER,
-        "cpu": PAPER,
+        "cpu": dataclasses.replace(PAPER, **CPU_CHANGES),
         "smoke": dataclasses.replace(PAPER, **SMOKE),
     }
 
     def __init__(self, config: DdpgHerConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
         super().__init__(config, env_factory, seed=seed, device=device)
+        if config.overlap and torch.device(device).type != "cpu":
+            raise UnsupportedEnv(
+                f"{self.name}: overlap plays episodes in a forked process, and CUDA cannot be used "
+                f"after a fork: run it on --device cpu, or with overlap off on {device}"
+            )
         torch.set_num_threads(config.torch_threads)
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
@@ -209,7 +225,8 @@ class DdpgHer(Algorithm):
     def _learn_from(self, episode: Episode, success: bool, callback) -> bool:
         """Stores a played episode, takes the gradient steps, reports; True if told to stop."""
         self.buffer.add(her_transitions(episode, self.env.get_wrapper_attr("compute_reward"), self.rng))
-        losses = [self._gradient_step() for _ in range(self.config.gradient_steps)]
+        learns = self.config.learn_during_warmup or self.episodes >= self.config.warmup_episodes
+        losses = [self._gradient_step() for _ in range(self.config.gradient_steps if learns else 0)]
         self.episodes += 1
         if callback is None:
             return False
@@ -390,7 +407,7 @@ class HcpI(LearnedVectors, DdpgHer):
     Config = HcpIConfig
     presets = {
         "paper": HcpIConfig(),
-        "cpu": HcpIConfig(),
+        "cpu": HcpIConfig(**CPU_CHANGES),
         "smoke": HcpIConfig(**SMOKE),
     }
 
@@ -438,6 +455,7 @@ class HcpI(LearnedVectors, DdpgHer):
             ReplayBuffer(self.config.buffer_size, self.state_dim, 1, self.action_dim),
         )
         self._use_table(self.adapted, adam(self.adapted.parameters(), lr=self.config.embedding_lr))
+        counters = (self.episodes, self.steps)  # adaptation is not training: the counters stay
         try:
             for _ in range(episodes):
                 for robot in robots:
@@ -448,6 +466,7 @@ class HcpI(LearnedVectors, DdpgHer):
         finally:
             self.buffer = training_buffer
             self._use_table(self.embedding, self.embedding_optimiser)
+            self.episodes, self.steps = counters
 
     def state_dict(self) -> dict[str, Any]:
         return {

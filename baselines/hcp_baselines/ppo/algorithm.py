@@ -311,7 +311,13 @@ class HcpIPpo(LearnedVectors, Ppo):
         return self.table.vectors.detach().cpu().numpy(), dict(self.table.rows)
 
     def _inputs(self, inputs, rows):
-        return torch.cat([inputs, self.table(rows)], dim=-1)
+        """The inputs with each row's vector, and the table's mean (fixed: it trains no
+        vector) for row -1, a robot without one: what the actors appended when they acted."""
+        known = rows >= 0
+        vectors = self.table(rows.clamp(min=0))
+        if not bool(known.all()):
+            vectors = torch.where(known[:, None], vectors, self.table.vectors.detach().mean(dim=0))
+        return torch.cat([inputs, vectors], dim=-1)
 
     def adapt(self, robots, episodes: int, mode: str = "embedding") -> None:
         """A fresh N(0, 1) vector for each of `robots` (ids or specs), then PPO on those robots

@@ -88,7 +88,7 @@ def read_json(path: str | os.PathLike, needs: frozenset[str] | set[str] = frozen
     path = Path(path)
     try:
         data = json.loads(path.read_text())
-    except json.JSONDecodeError as error:
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise BrokenFile(f"{path} is not readable JSON ({error})") from error
     missing = sorted(set(needs) - set(data)) if isinstance(data, dict) else sorted(needs)
     if missing:

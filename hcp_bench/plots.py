@@ -15,8 +15,10 @@
   (`RUN/finetune/POOL/`): the score of the pretrained arm and of the from-scratch arm against
   the episodes (or steps) each has trained on the pool.
 
-Each reads the finished run directories under `runs` (`hcp-bench run` writes them), or the
-fine-tuning directory, and writes a PNG.
+Each reads the run directories under `runs` (`hcp-bench run` writes them), or the fine-tuning
+directory, and writes a PNG: the zero-shot bars and the violins the finished runs'
+`evaluation.json`, the learning curves every run's `progress.csv`, finished or not (a seed
+still training shortens the range of x values its line's seeds share).
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ def _runs(runs: Path, split: str | None = None):
     has several."""
     from hcp_bench.leaderboard.build import claim_seed
 
-    found = [(path.parent, read_json(path)) for path in sorted(Path(runs).glob("**/run.json"))]
+    found = [(path.parent, read_json(path, PLOT_NEEDS)) for path in sorted(Path(runs).glob("**/run.json"))]
     found = [(directory, info) for directory, info in found if split is None or info.get("split") == split]
     labels = _labels([_arm(info) for _, info in found])
     claimed: dict[tuple, Path] = {}
@@ -62,6 +64,10 @@ def _runs(runs: Path, split: str | None = None):
         key = (label, info.get("split"), info.get("task"), info.get("seed"))
         claim_seed(claimed, key, directory, key[3], f"{label} on {key[1]}")
         yield directory, info, label
+
+
+PLOT_NEEDS = frozenset({"algorithm", "split", "seed", "budget"})
+"""What the plots read from each `run.json` (a file without one is broken: one line)."""
 
 
 def _arm(info: dict) -> tuple:

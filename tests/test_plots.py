@@ -84,6 +84,11 @@ def test_a_broken_run_json_is_named_in_one_line(tmp_path, capsys):
         main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(tmp_path / "x.png")]) == 2
     )
     assert "some-run/run.json is not readable JSON" in capsys.readouterr().err
+    (tmp_path / "some-run" / "run.json").write_text('{"algorithm": "hcp-e", "split": "reacher-E"}')
+    assert (
+        main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(tmp_path / "x.png")]) == 2
+    )
+    assert "some-run/run.json lacks ['budget', 'seed']" in capsys.readouterr().err
 
 
 def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):

@@ -106,6 +106,10 @@ def claim_seed(claimed: dict[Any, Any], key: Any, directory: Any, seed: Any, of:
         raise DuplicateSeed(f"{before} and {directory} are both seed {seed} of {of}: {where}")
 
 
+RUN_NEEDS = frozenset({"task", "split", "algorithm", "preset", "seed"})
+"""What a row reads from a run's `run.json` without a default (a file without one is broken)."""
+
+
 def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, Any]]]:
     """(directory, run.json, evaluation.json) of every finished run under `runs`, in name order."""
     for evaluation_path in sorted(Path(runs).glob("**/evaluation.json")):
@@ -113,7 +117,7 @@ def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, 
         run_path = directory / "run.json"
         if not run_path.is_file():
             continue
-        run = {**read_json(run_path, {"task", "split", "algorithm", "preset"}), "_directory": str(directory)}
+        run = {**read_json(run_path, RUN_NEEDS), "_directory": str(directory)}
         yield directory, run, read_json(evaluation_path, {"results"})
 
 

@@ -129,6 +129,9 @@ def check_evaluation(split: str, pool: str, trials: int, robots: int, hopper_ste
     if pool not in load_split(split).pools:
         raise ValueError(f"split {split!r} has pools {list(load_split(split).pools)}, not {pool!r}")
     _check_counts(trials, robots)
+    size = len(load_split(split).robots(pool))
+    if robots > size:
+        raise ValueError(f"pool {pool} of split {split} holds {size} robots: a trial of {robots} would repeat some")
     if hopper_steps < 1:
         raise ValueError(f"hopper steps must be at least 1, got {hopper_steps}")
 

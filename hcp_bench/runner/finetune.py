@@ -33,10 +33,11 @@ from pathlib import Path
 from typing import Any
 
 from hcp_bench.algorithms import Algorithm, construct, get_algorithm
-from hcp_bench.runner.evaluation import evaluate_pool
+from hcp_bench.runner.evaluation import check_evaluation, evaluate_pool
 from hcp_bench.runner.train import (
     VALIDATION_HOPPER_STEPS,
     CannotRun,
+    check_same_robots,
     counted,
     file_sha256,
     git_commit,
@@ -115,6 +116,7 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
     ValueError, FileNotFoundError or CannotRun for a request that cannot run (the command line
     reports these as the user's; what `run_finetune` raises is not)."""
     info = info_of(Path(request.run))
+    check_same_robots(info, request.run)
     if request.unit not in ("episodes", "steps") or request.budget < 1:
         raise ValueError(f"finetune: expected a budget of at least 1 episode or step, got {request.budget}")
     (pool,) = test_pools_named(info["split"], [request.pool])  # a ValueError for a pool it does not test
@@ -129,6 +131,7 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
     robots = request.robots if request.robots is not None else int(info.get("protocol", {}).get("val_robots", 50))
     if every < 1 or robots < 1:
         raise ValueError("finetune: --eval-every and --robots must be at least 1")
+    check_evaluation(info["split"], pool, 1, robots)  # before anything is written: a pool too small
     factory = training_env_factory(algorithm_class, info["split"], info["task"], request.pool)
     device = resolve_device(request.device)
     schedule = {"unit": request.unit, "budget": request.budget, "every": every, "robots": robots}

@@ -20,6 +20,7 @@ Backends:
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -71,6 +72,11 @@ def sweep_requests(
     every run's `--set`."""
     from hcp_bench.runner.train import PROTOCOLS, plan_run
 
+    for kind, names in (("algorithm", algorithms), ("split", splits)):
+        repeated = sorted({name for name in names if list(names).count(name) > 1})
+        if repeated:  # two workers would share one run directory
+            raise ValueError(f"{kind} {', '.join(repeated)} named twice: name each once")
+    out = Path(out).absolute()  # a Ray worker's working directory is not the driver's
     requests = []
     for algorithm in algorithms:
         for split in splits:
@@ -80,7 +86,7 @@ def sweep_requests(
                     split=split,
                     preset=preset,
                     seed=seed,
-                    out=Path(out),
+                    out=out,
                     task=task,
                     protocol=(
                         PROTOCOLS[preset].with_changes(zero_shot_pools=tuple(zero_shot))
@@ -284,9 +290,10 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
     started = context.SimpleQueue()  # the workers say which runs they begin
     begun: set[int] = set()
     broken: list[int] = []
-    with ProcessPoolExecutor(
+    pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(), started)
-    ) as pool:
+    )
+    try:
         futures = {
             pool.submit(_worker_run, index, requests[index], retries - breaks[index]): index for index in indices
         }
@@ -302,6 +309,10 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
             outcomes[index] = outcome
             done(outcome)
             report(f"{requests[index].directory}: {outcome['status']}")
+    except BaseException:  # Ctrl-C or an error here: stop the runs now (they resume from their checkpoints)
+        _stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
     started.close()
     if not broken:
         return []
@@ -324,6 +335,17 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
     if again:
         report(f"a worker process died: {len(again)} run(s) go on in a new process pool")
     return sorted(again)
+
+
+def _stop_pool(pool) -> None:
+    """Cancels the runs not yet begun and ends the workers running the others: the pool's own
+    shutdown would hand a worker, which took Ctrl-C as its run's error, the next run."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(timeout=10)
 
 
 _started_runs = None
@@ -371,7 +393,8 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:
         task = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_run)
-        pending = {task.remote(request): index for index, request in enumerate(requests)}
+        command = list(sys.argv)  # each run records the sweep's command, not a Ray worker's
+        pending = {task.remote(request, command): index for index, request in enumerate(requests)}
         outcomes: list[dict[str, Any]] = [{} for _ in requests]
         while pending:  # as each finishes
             (reference,), _ = ray.wait(list(pending), num_returns=1)
@@ -390,8 +413,11 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
             ray.shutdown()
 
 
-def _ray_run(request: RunRequest) -> dict[str, Any]:
-    """A Ray task: one run (resumed from its checkpoint when Ray retries it)."""
+def _ray_run(request: RunRequest, command: Sequence[str] = ()) -> dict[str, Any]:
+    """A Ray task: one run (resumed from its checkpoint when Ray retries it), recording the
+    sweep's `command` line as the one that made it."""
+    if command:
+        sys.argv = list(command)
     outcome = run_or_resume(request, retries=0)
     if outcome["status"] == "failed" and outcome.get("retry", True):
         raise RuntimeError(outcome["error"])  # Ray retries the task, which resumes the run

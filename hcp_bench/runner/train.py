@@ -322,7 +322,9 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     FileNotFoundError for a missing or broken run directory, a FileExistsError for a finished
     run (the command line reports these as the user's; what `continue_run` raises is not)."""
     directory = Path(directory)
-    request = _request_of(info_of(directory), directory)
+    info = info_of(directory)
+    check_same_robots(info, directory)
+    request = _request_of(info, directory)
     if device is not None:  # where it runs now, not what it is: a CUDA run may go on on a CPU
         request = dataclasses.replace(request, device=device)
     plan = plan_run(request)
@@ -784,6 +786,7 @@ def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, di
     a ValueError or FileNotFoundError that says what is missing or wrong."""
     device = resolve_device(device)
     info = info_of(Path(directory))
+    check_same_robots(info, directory)
     checkpoint = Path(directory) / "checkpoint.pt"
     algorithm_class = get_algorithm(info["algorithm"])
     factory = training_env_factory(algorithm_class, info["split"], info["task"], info.get("pool", "train"))
@@ -792,6 +795,21 @@ def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, di
             raise FileNotFoundError(f"{directory} has no checkpoint.pt yet (the run stopped before its first row)")
         return construct(algorithm_class, algorithm_class.preset(info["preset"]), factory, seed=int(info["seed"])), info
     return algorithm_class.load(checkpoint, factory, device=device), info
+
+
+def check_same_robots(info: dict[str, Any], directory: str | Path) -> None:
+    """A ValueError where the split's manifest or the bank has changed since the run in
+    `directory` was made (`bank generate --force`): going on, or testing it, would use other
+    robots than its `run.json` names."""
+    split = load_split(info["split"])
+    for name, now in (("split_sha256", split_sha256(info["split"])), ("bank_sha256", split.bank_sha256)):
+        then = info.get(name)
+        if then is not None and then != now:
+            raise ValueError(
+                f"{directory} was made on other robots: its {name} is {then[:12]}..., the split "
+                f"{info['split']} has {now[:12]}... now (the bank was generated again?); go on with "
+                "the bank it was made with, or start a new run"
+            )
 
 
 def _provenance(request: RunRequest, algorithm_class, config, task: str, device: str) -> dict[str, Any]:

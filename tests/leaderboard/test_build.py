@@ -100,13 +100,29 @@ def test_builders_at_once_never_corrupt_a_board_and_keep_each_others_rows(tmp_pa
     assert not list(out.glob("*.tmp"))
 
 
-@pytest.mark.parametrize("broken", ["run.json", "evaluation.json"])
-def test_a_broken_run_file_is_named_in_one_line_and_no_board_is_written(broken, tmp_path, capsys):
+@pytest.mark.parametrize(
+    "broken, text, message",
+    [
+        ("run.json", '{"algorithm": "hcp-e", ', "is not readable JSON"),  # cut off mid-write by another tool
+        ("evaluation.json", '{"algorithm": "hcp-e", ', "is not readable JSON"),
+        ("run.json", b"\xff\xfe not text", "is not readable JSON"),
+        (
+            "run.json",
+            '{"task": "reacher", "split": "reacher-E", "algorithm": "hcp-e", "preset": "cpu"}',
+            "lacks ['seed']",
+        ),
+    ],
+    ids=["run-cut", "evaluation-cut", "run-not-text", "run-without-seed"],
+)
+def test_a_broken_run_file_is_named_in_one_line_and_no_board_is_written(broken, text, message, tmp_path, capsys):
     directory = _fake_run(tmp_path / "runs", "hcp-e-reacher-E-seed0", 0, [0.5])
-    (directory / broken).write_text('{"algorithm": "hcp-e", ')  # cut off mid-write by another tool
+    if isinstance(text, bytes):
+        (directory / broken).write_bytes(text)
+    else:
+        (directory / broken).write_text(text)
     assert main(["leaderboard", "build", "--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "boards")]) == 2
     error = capsys.readouterr().err
-    assert f"{directory / broken} is not readable JSON" in error and "Traceback" not in error
+    assert f"{directory / broken} {message}" in error and "Traceback" not in error
     assert not list(tmp_path.glob("boards/*.csv"))
 
 

@@ -103,6 +103,10 @@ def test_eval_tests_a_trained_run_and_prints_json(tmp_path, capsys):
         (["eval", "--algo", "zero-action", "--split", "reacher-E", "--pool", "test:E,test:Q"], "no pool 'test:Q'"),
         (["eval", "--algo", "oracle", "--split", "reacher-E", "--pool", "tset:e"], "did you mean test:E"),
         (["eval", "--algo", "zero-action", "--split", "hopper", "--hopper-steps", "0"], "hopper steps must be"),
+        (
+            ["eval", "--algo", "zero-action", "--split", "damping-stress", "--trials", "1", "--robots", "101"],
+            "holds 100 robots: a trial of 101 would repeat some",
+        ),
     ],
 )
 def test_eval_reports_bad_input_in_one_line(argv, message, capsys):

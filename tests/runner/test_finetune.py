@@ -124,6 +124,15 @@ def test_bad_requests_are_one_line(trained, argv, message, capsys):
     assert message in capsys.readouterr().err
 
 
+def test_more_robots_than_the_pool_holds_is_one_line_and_writes_nothing(trained, capsys):
+    from hcp_bench.runner.finetune import finetune_directory
+
+    argv = ["finetune", "--run", str(trained), "--pool", "test:G", "--episodes", "2"]
+    assert main([*argv, "--robots", "2000"]) == 2
+    assert "holds 1000 robots: a trial of 2000 would repeat some" in capsys.readouterr().err
+    assert not finetune_directory(trained, "test:G").exists()  # the corrected command is not refused
+
+
 def test_hcp_i_is_pointed_to_adapt(tmp_path, capsys):
     assert main(["run", "--algo", "hcp-i", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
     directory = tmp_path / "hcp-i-reacher-E-seed0"

@@ -3,9 +3,12 @@ checkpoint when it fails, on a local process pool or a local Ray instance, gathe
 leaderboards."""
 
 import csv
+import json
 import multiprocessing
 import os
 import socket
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -71,6 +74,18 @@ def test_a_ray_address_where_nothing_answers_fails_at_once(tmp_path, capsys):
         head.listen()
         check_ray_address(f"127.0.0.1:{head.getsockname()[1]}")
         check_ray_address(f"ray://127.0.0.1:{head.getsockname()[1]}")
+
+
+def test_a_name_given_twice_fails_before_anything_runs(tmp_path, capsys):
+    argv = ["sweep", "--algos", "random,zero-action,random", "--splits", "hopper", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    assert "algorithm random named twice" in capsys.readouterr().err and not list(tmp_path.iterdir())
+
+
+def test_run_directories_are_absolute_so_ray_workers_write_where_the_boards_are_built(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (request,) = sweep_requests(["zero-action"], ["hopper"], [0], out=Path("runs"))
+    assert request.directory == tmp_path / "runs" / "zero-action-hopper-seed0"
 
 
 def test_an_unknown_name_fails_before_anything_runs(tmp_path, capsys):
@@ -152,7 +167,8 @@ def test_a_sweep_stopped_after_its_first_run_keeps_that_runs_row(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         sweep_module.sweep(requests, backend="local", workers=1, boards=boards, report=stopping)
     (row,) = _rows(boards / "hopper.csv")
-    assert row["seed_list"] == "0"  # the second run finished too, but the sweep was stopped first
+    assert row["seed_list"] == "0"
+    assert not (requests[1].directory / "evaluation.json").exists()  # stopped, not run to its end
 
 
 def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
@@ -234,6 +250,8 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     assert not (requests[2].directory / "run.json").exists()
     (row,) = _rows(boards / "hopper.csv")
     assert row["algorithm"] == "zero-action" and row["seeds"] == "2"
+    recorded = json.loads((requests[0].directory / "run.json").read_text())["command"]
+    assert recorded == " ".join(sys.argv)  # the driver's command, not the Ray worker's
 
 
 def test_local_workers_end_when_the_sweep_is_killed(tmp_path):

@@ -564,3 +564,23 @@ def test_a_checkout_is_dirty_with_changed_or_new_code_but_not_with_the_boards_a_
     inside = tmp_path / "vendor"  # hcp-bench installed into another project's tree: not its commit
     inside.mkdir()
     assert git_commit(inside) is None
+
+
+def test_a_run_made_on_other_robots_is_refused_by_resume_eval_and_finetune(tmp_path, capsys):
+    """After `bank generate --force` a split's manifest hashes otherwise: going on with a run,
+    or testing it, would use robots its run.json does not name."""
+    assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    (directory / "evaluation.json").unlink()
+    info = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**info, "split_sha256": "0" * 64}))
+    commands = (
+        ["run", "--resume", str(directory)],
+        ["eval", "--run", str(directory), "--trials", "1", "--robots", "1"],
+        ["finetune", "--run", str(directory), "--pool", "test:E", "--episodes", "1"],
+    )
+    for argv in commands:
+        capsys.readouterr()
+        assert main(argv) == 2, argv
+        assert f"{directory} was made on other robots: its split_sha256 is 000000000000..." in capsys.readouterr().err
+    assert not (directory / "evaluation.json").exists() and not (directory / "finetune").exists()

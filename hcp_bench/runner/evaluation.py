@@ -125,13 +125,10 @@ def pools_to_test(split: str) -> tuple[str, ...]:
 
 def check_evaluation(split: str, pool: str, trials: int, robots: int, hopper_steps: int = HOPPER_TEST_STEPS) -> None:
     """The ValueError `evaluate_pool` raises for these arguments (an unknown split or pool, a
-    count below 1), before anything runs."""
+    count below 1, a trial of more robots than the pool holds), before anything runs."""
     if pool not in load_split(split).pools:
         raise ValueError(f"split {split!r} has pools {list(load_split(split).pools)}, not {pool!r}")
-    _check_counts(trials, robots)
-    size = len(load_split(split).robots(pool))
-    if robots > size:
-        raise ValueError(f"pool {pool} of split {split} holds {size} robots: a trial of {robots} would repeat some")
+    trial_robots(split, pool, trials, robots)  # the counts and the pool's size
     if hopper_steps < 1:
         raise ValueError(f"hopper steps must be at least 1, got {hopper_steps}")
 

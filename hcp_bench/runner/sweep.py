@@ -391,10 +391,11 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
         else:  # Ray starts its workers at niceness 15: behind any other load, they would crawl
             os.environ.setdefault("RAY_worker_niceness", "0")
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    pending: dict[Any, int] = {}
     try:
         task = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_run)
         command = list(sys.argv)  # each run records the sweep's command, not a Ray worker's
-        pending = {task.remote(request, command): index for index, request in enumerate(requests)}
+        pending.update({task.remote(request, command): index for index, request in enumerate(requests)})
         outcomes: list[dict[str, Any]] = [{} for _ in requests]
         while pending:  # as each finishes
             (reference,), _ = ray.wait(list(pending), num_returns=1)
@@ -408,6 +409,10 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
             done(outcome)
             report(f"{requests[index].directory}: {outcome['status']}")
         return outcomes
+    except BaseException:  # Ctrl-C or an error here: a cluster would run the tasks on to their ends
+        for reference in pending:  # they resume from their checkpoints
+            ray.cancel(reference, force=True)
+        raise
     finally:
         if started_here:
             ray.shutdown()

@@ -254,6 +254,40 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     assert recorded == " ".join(sys.argv)  # the driver's command, not the Ray worker's
 
 
+def test_ctrl_c_cancels_a_sweeps_tasks_on_a_ray_cluster_it_did_not_start(tmp_path):
+    """On a cluster that outlives the sweep (here a local instance started before it), Ctrl-C
+    cancels the running tasks: before, they ran on to their ends with nobody to gather them."""
+    ray = pytest.importorskip("ray")
+    import _thread
+    import threading
+    import time
+
+    def free_cpus():
+        return ray.available_resources().get("CPU", 0)
+
+    def wait_for(condition, seconds):
+        deadline = time.monotonic() + seconds
+        while not condition() and time.monotonic() < deadline:
+            time.sleep(0.2)
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        requests = sweep_requests(["ddpg-her"], ["reacher-E"], [0, 1], budget=Budget(episodes=100_000), out=tmp_path)
+
+        def ctrl_c_once_both_run():
+            wait_for(lambda: free_cpus() == 0, 120)
+            _thread.interrupt_main()
+
+        threading.Thread(target=ctrl_c_once_both_run, daemon=True).start()
+        with pytest.raises(KeyboardInterrupt):
+            sweep_module.sweep(requests, backend="ray", workers=2, boards=tmp_path / "boards", report=lambda line: None)
+        assert ray.is_initialized()  # the sweep leaves a cluster it did not start running
+        wait_for(lambda: free_cpus() == 2, 60)
+        assert free_cpus() == 2  # no task runs on
+    finally:
+        ray.shutdown()
+
+
 def test_local_workers_end_when_the_sweep_is_killed(tmp_path):
     """SIGKILL of the sweep process leaves no worker behind (its workers poll their parent)."""
     import os

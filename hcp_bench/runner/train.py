@@ -513,9 +513,10 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     if not checkpointed:  # a reference row, which trains nothing
         save_checkpoint(algorithm, directory, unit, done)
     pools = pools_to_test(request.split)
-    to_run = [pool for pool in pools if stored_result(algorithm, request, plan.task, pool, directory) is None]
+    stored = {pool: stored_result(algorithm, request, plan.task, pool, directory) for pool in pools}
+    to_run = [pool for pool in pools if stored[pool] is None]
     tests = [
-        tested(algorithm, request, plan.task, pool, report, directory, bar=bar, pools_after=_after(pool, to_run))
+        tested(algorithm, request, plan.task, pool, stored[pool], report, directory, bar, _after(pool, to_run))
         for pool in pools
     ]
     results = [result for result, _ in tests]
@@ -552,12 +553,14 @@ def tested(
     request: RunRequest,
     task: str,
     pool: str,
+    stored=None,
     report=print,
     directory=None,
     bar: bool = False,
     pools_after: int = 0,
 ):
-    """The final test of `pool` under the request's protocol, and whether it was reused.
+    """The final test of `pool` under the request's protocol, and whether it was reused;
+    `stored` is its `stored_result`, where there is one.
 
     Its progress is a bar (`bar`), or else a line a minute with the time left for this pool
     and the `pools_after` it, reckoned at this pool's pace.
@@ -577,7 +580,6 @@ def tested(
     sizes = request.sizes
     own = _own_result_path(directory, pool)
     tested_policy = _tested_policy(algorithm, request)
-    stored = stored_result(algorithm, request, task, pool, directory)
     if stored is not None:
         result, reused, where = stored
         if where == own:

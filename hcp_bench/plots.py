@@ -2,9 +2,11 @@
 
 - `learning_curves(runs, split, pool="val")`: the validation score of `progress.csv` (or, for
   a test pool, its zero-shot column from `run --zero-shot`) against episodes (or steps), one
-  line per algorithm (per task, preset, budget and config where one algorithm has several): the
-  mean over its seeds, with a band from the lowest to the highest seed where there are
-  several (seeds are compared at the x values they share).
+  line per algorithm (per task, preset, budget, version, robots and config where one algorithm
+  has several, as a leaderboard keeps its rows apart): the mean over its seeds, with a band
+  from the lowest to the highest seed where there are several (seeds matched validation by
+  validation: `curve_lines`). Episodes on the x axis where every run's budget counts them,
+  else env steps.
 - `zero_shot(runs, split)`: the final test of `evaluation.json`, one group of bars per test
   pool (the held-out type first), one bar per algorithm: the mean over its seeds' trials, with
   the trials' standard deviation as the error bar.
@@ -18,7 +20,7 @@
 Each reads the run directories under `runs` (`hcp-bench run` writes them), or the fine-tuning
 directory, and writes a PNG: the zero-shot bars and the violins the finished runs'
 `evaluation.json`, the learning curves every run's `progress.csv`, finished or not (a seed
-still training shortens the range of x values its line's seeds share).
+still training shortens its line to the validations it has reached).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 import csv
 from collections import defaultdict
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -49,10 +52,10 @@ def _runs(runs: Path, split: str | None = None):
     """(directory, run.json, its line's label) of the runs under `runs` (of `split`); a
     DuplicateSeed where two would draw as the same seed of one line.
 
-    A line (or a bar) is one algorithm on one task at one preset, budget and config, as a
-    leaderboard row is: seed 0 at `smoke` and seed 0 at `cpu` are two lines, not one seed
-    claimed twice. The label is the algorithm's name, with what tells its lines apart where it
-    has several."""
+    A line (or a bar) is one algorithm on one task at one preset, budget, version, config and
+    robots (split and bank hashes), as a leaderboard row is: seed 0 at `smoke` and seed 0 at
+    `cpu` are two lines, not one seed claimed twice. The label is the algorithm's name, with
+    what tells its lines apart where it has several."""
     from hcp_bench.leaderboard.build import claim_seed
 
     found = [(path.parent, read_json(path, PLOT_NEEDS)) for path in sorted(Path(runs).glob("**/run.json"))]
@@ -70,37 +73,60 @@ PLOT_NEEDS = frozenset({"algorithm", "split", "seed", "budget"})
 """What the plots read from each `run.json` (a file without one is broken: one line)."""
 
 
-def _arm(info: dict) -> tuple:
-    """(algorithm, task, preset, episodes, steps, config hash): what one line stands for."""
+class Arm(NamedTuple):
+    """What one line (or bar) stands for: what a leaderboard row is keyed by, but the pool."""
+
+    algorithm: str | None
+    task: str | None
+    preset: str | None
+    episodes: int | None
+    steps: int | None
+    config: str
+    version: str | None
+    split_sha256: str | None
+    bank_sha256: str | None
+
+
+def _arm(info: dict) -> Arm:
     from hcp_bench.leaderboard.build import config_sha256
 
     budget = info.get("budget") or {}
-    config = config_sha256(info.get("config", {}))
-    return (
+    return Arm(
         info.get("algorithm"),
         info.get("task"),
         info.get("preset"),
         budget.get("episodes"),
         budget.get("steps"),
-        config,
+        config_sha256(info.get("config", {})),
+        info.get("distribution_version"),
+        info.get("split_sha256"),
+        info.get("bank_sha256"),
     )
 
 
-def _labels(arms: list[tuple]) -> dict[tuple, str]:
+def _labels(arms: list[Arm]) -> dict[Arm, str]:
     """Each arm's label: its algorithm, with what tells it from the algorithm's other arms
-    (the task; the preset and budget; the config's hash)."""
+    (the task; the preset and budget; the version; the robots' hashes; the config's hash)."""
     labels = {}
     for arm in set(arms):
-        algorithm, task, preset, episodes, steps, config = arm
-        siblings = {other for other in arms if other[0] == algorithm}
+        siblings = {other for other in arms if other.algorithm == arm.algorithm}
+
+        def differ(*fields: str, siblings=siblings) -> bool:
+            return len({tuple(getattr(other, field) for field in fields) for other in siblings}) > 1
+
         parts = []
-        if len({other[1] for other in siblings}) > 1:
-            parts.append(str(task))
-        if len({other[2:5] for other in siblings}) > 1:
-            parts.append(f"{preset}, {episodes} episodes" if episodes is not None else f"{preset}, {steps} steps")
-        if len({other[1:5] for other in siblings}) < len(siblings):  # alike but for the config
-            parts.append(f"config {config[:7]}")
-        labels[arm] = f"{algorithm} ({', '.join(parts)})" if parts else algorithm
+        if differ("task"):
+            parts.append(str(arm.task))
+        if differ("preset", "episodes", "steps"):
+            budget = f"{arm.episodes} episodes" if arm.episodes is not None else f"{arm.steps} steps"
+            parts.append(f"{arm.preset}, {budget}")
+        if differ("version"):
+            parts.append(f"version {arm.version}")
+        if differ("split_sha256", "bank_sha256"):
+            parts.append(f"robots {str(arm.split_sha256)[:7]}/{str(arm.bank_sha256)[:7]}")
+        if len({other._replace(config="") for other in siblings}) < len(siblings):  # alike but for the config
+            parts.append(f"config {arm.config[:7]}")
+        labels[arm] = f"{arm.algorithm} ({', '.join(parts)})" if parts else str(arm.algorithm)
     return labels
 
 
@@ -108,9 +134,23 @@ def _percent(metric: str) -> tuple[float, str]:
     return (100.0, "success (%)") if metric == "success" else (1.0, "return")
 
 
-def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Path:
-    curves: dict[str, list[dict[int, float]]] = defaultdict(list)
-    metric, unit = "success", "episodes"
+class Curve(NamedTuple):
+    """One line of `learning_curves`: the seeds' mean count at each validation they all reached,
+    and each seed's score there (seeds x points)."""
+
+    x: np.ndarray
+    scores: np.ndarray
+
+
+def curve_lines(runs: Path, split: str, pool: str = "val") -> tuple[str, str, dict[str, Curve]]:
+    """(unit, metric, label -> Curve) of `learning_curves`.
+
+    The x axis counts episodes where every run's budget does, else env steps (which every row
+    of ours records). Seeds are matched validation by validation: the k-th row of each, at the
+    mean of their counts (a run's count passes its validation's mark by a few steps or a
+    rollout, differently for each seed); a line ends where its shortest seed does."""
+    found: dict[str, list[list[dict[str, str]]]] = defaultdict(list)
+    metric, units = "success", set()
     column = "val_score" if pool == "val" else f"{pool}_score"
     for directory, info, label in _runs(runs, split):
         path = directory / "progress.csv"
@@ -120,24 +160,39 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
             rows = list(csv.DictReader(stream))
         if not rows or column not in rows[0]:
             continue
-        unit = "steps" if info["budget"].get("steps") is not None else "episodes"
+        units.add("steps" if info["budget"].get("steps") is not None else "episodes")
         metric = rows[0]["val_metric"]
-        curves[label].append({int(row[unit]): float(row[column]) for row in rows})
-    if not curves:
+        found[label].append(rows)
+    if not found:
         scored = "a progress.csv" if pool == "val" else f"{pool} scored as it trained (run --zero-shot {pool})"
         raise NoRuns(f"no run of split {split!r} with {scored} under {runs}")
+    unit = "episodes" if units == {"episodes"} else "steps"
+    curves = {}
+    for label, seeds in found.items():
+        points = min(len(rows) for rows in seeds)
+        try:
+            x = np.array([[int(row[unit]) for row in rows[:points]] for rows in seeds], dtype=float)
+        except ValueError:  # a blank count: a plug-in that counts its budget's unit only
+            raise NoRuns(f"{label} does not count {unit}: plot it apart from runs budgeted in {unit}") from None
+        spacing = np.diff(x, axis=1).min() if points > 1 else np.inf
+        if np.any(np.ptp(x, axis=0) > spacing / 2):
+            raise NoRuns(f"the seeds of {label} were validated at different {unit} counts: plot them apart")
+        scores = np.array([[float(row[column]) for row in rows[:points]] for rows in seeds])
+        curves[label] = Curve(x.mean(axis=0), scores)
+    return unit, metric, curves
+
+
+def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Path:
+    unit, metric, curves = curve_lines(runs, split, pool)
     scale, label = _percent(metric)
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(7, 4.5))
-    for algorithm, seeds in sorted(curves.items()):
-        shared = sorted(set.intersection(*(set(curve) for curve in seeds)))
-        if not shared:
-            raise NoRuns(f"the {len(seeds)} seeds of {algorithm} were scored at no {unit} count in common")
-        values = np.array([[curve[x] for x in shared] for curve in seeds]) * scale
-        count = f"{len(seeds)} seed" + "s" * (len(seeds) != 1)
-        line = axes.plot(shared, values.mean(axis=0), label=f"{algorithm} ({count})")[0]
-        if len(seeds) > 1:
-            axes.fill_between(shared, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
+    for name, curve in sorted(curves.items()):
+        values = curve.scores * scale
+        count = f"{len(values)} seed" + "s" * (len(values) != 1)
+        line = axes.plot(curve.x, values.mean(axis=0), label=f"{name} ({count})")[0]
+        if len(values) > 1:
+            axes.fill_between(curve.x, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
     which = "validation" if pool == "val" else f"zero-shot {pool}"
     axes.set(xlabel=f"training {unit}", ylabel=f"{which} {label}", title=f"{split}: learning curves")
     axes.legend()
@@ -214,7 +269,9 @@ def finetune_curves(directory: Path, out: Path) -> Path:
     plan_path = Path(directory) / "finetune.json"
     if not plan_path.is_file():
         raise NoRuns(f"{directory} is not a fine-tuning directory (it has no finetune.json)")
-    plan = read_json(plan_path)
+    from hcp_bench.runner.finetune import PLAN_NEEDS
+
+    plan = read_json(plan_path, PLAN_NEEDS)
     unit = plan["schedule"]["unit"]
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(7, 4.5))

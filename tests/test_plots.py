@@ -99,7 +99,7 @@ def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):
         (directory / arm / "progress.csv").write_text(
             "episodes,steps,wall_seconds,score,metric\n" + "\n".join(rows) + "\n"
         )
-    plan = {"algorithm": "hcp-e", "split": "reacher-E", "pool": "test:E", "schedule": {"unit": "episodes"}}
+    plan = {"algorithm": "hcp-e", "split": "reacher-E", "pool": "test:E", "schedule": {"unit": "episodes"}, "start": {}}
     (directory / "finetune.json").write_text(json.dumps(plan))
     run = {"algorithm": "hcp-e", "split": "reacher-E", "task": "reacher", "preset": "cpu", "seed": 0, "budget": {}}
     (directory.parent.parent / "run.json").write_text(json.dumps(run))
@@ -145,3 +145,66 @@ def test_one_algorithm_at_two_budgets_draws_two_lines_not_a_seed_claimed_twice(t
     _with_progress(other, [(50, 0.2), (100, 0.4)])
     assert main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 2
     assert "hcp-e (cpu, 100 episodes)" in capsys.readouterr().err
+
+
+def _progress_rows(directory, rows):
+    """`progress.csv` rows as (episodes, steps, score)."""
+    lines = ["episodes,steps,wall_seconds,val_score,val_metric"]
+    lines += [f"{e},{s},1,{v},success" for e, s, v in rows]
+    (directory / "progress.csv").write_text("\n".join(lines) + "\n")
+
+
+def _budget(directory, **budget):
+    info = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**info, "budget": {"episodes": None, "steps": None, **budget}}))
+
+
+def test_seeds_are_matched_validation_by_validation_not_at_exact_counts(tmp_path):
+    """A step budget's counts pass each mark by a few steps, differently per seed: before, only
+    the counts every seed shared were drawn (here none but the first)."""
+    from hcp_bench.plots import curve_lines
+
+    for seed, offsets in ((0, (0, 20, 35)), (1, (0, 7, 12))):
+        directory = _fake_run(tmp_path, f"ddpg-{seed}", seed, [0.5], algorithm="ddpg-her")
+        _budget(directory, steps=300)
+        _progress_rows(directory, [(k, 100 * k + offset, 0.1 * k + seed / 10) for k, offset in enumerate(offsets)])
+    unit, _, curves = curve_lines(tmp_path, "reacher-E")
+    (curve,) = curves.values()
+    assert unit == "steps" and curve.x.tolist() == [0, 113.5, 223.5]
+    assert np.allclose(curve.scores, [[0.0, 0.1, 0.2], [0.1, 0.2, 0.3]])
+
+
+def test_runs_budgeted_in_episodes_and_in_steps_share_an_axis_of_steps(tmp_path):
+    """Before, the axis took the unit of whichever run was read last, and drew the others'
+    episode counts on an axis labelled steps."""
+    from hcp_bench.plots import curve_lines
+
+    episodes = _fake_run(tmp_path, "hcp-e", 0, [0.5])
+    _progress_rows(episodes, [(500, 100_000, 0.2), (1000, 200_000, 0.5)])
+    steps = _fake_run(tmp_path, "ddpg", 0, [0.5], algorithm="ddpg-her")
+    _budget(steps, steps=50_000)
+    _progress_rows(steps, [(130, 25_000, 0.1), (260, 50_000, 0.3)])
+    unit, _, curves = curve_lines(tmp_path, "reacher-E")
+    assert unit == "steps"
+    assert curves["hcp-e"].x.tolist() == [100_000, 200_000] and curves["ddpg-her"].x.tolist() == [25_000, 50_000]
+    steps.joinpath("run.json").unlink()
+    assert curve_lines(tmp_path, "reacher-E")[0] == "episodes"
+
+
+def test_seeds_validated_at_other_intervals_are_refused_not_averaged(tmp_path, capsys):
+    for seed, every in ((0, 500), (1, 1000)):
+        _progress_rows(_fake_run(tmp_path, f"hcp-e-{seed}", seed, [0.5]), [(every, 0, 0.2), (2 * every, 0, 0.4)])
+    out = tmp_path / "curves.png"
+    assert main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 2
+    assert "the seeds of hcp-e were validated at different episodes counts" in capsys.readouterr().err
+
+
+def test_runs_of_another_version_or_bank_are_other_lines_as_they_are_other_rows(tmp_path):
+    from hcp_bench.plots import _runs
+
+    _fake_run(tmp_path, "old", 0, [0.5])
+    newer = _fake_run(tmp_path, "new", 0, [0.5])
+    info = json.loads((newer / "run.json").read_text())
+    (newer / "run.json").write_text(json.dumps({**info, "distribution_version": "0.2.0", "bank_sha256": "c" * 64}))
+    labels = sorted(label for _, _, label in _runs(tmp_path, "reacher-E"))
+    assert labels == ["hcp-e (version 0.1.0, robots sssssss/bbbbbbb)", "hcp-e (version 0.2.0, robots sssssss/ccccccc)"]

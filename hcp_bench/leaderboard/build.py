@@ -118,7 +118,33 @@ def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, 
         if not run_path.is_file():
             continue
         run = {**read_json(run_path, RUN_NEEDS), "_directory": str(directory)}
-        yield directory, run, read_json(evaluation_path, {"results"})
+        evaluation = read_json(evaluation_path, {"results"})
+        check_results(evaluation_path, evaluation["results"])
+        yield directory, run, evaluation
+
+
+RESULT_NEEDS = frozenset({"pool", "metric", "trials"})
+TRIAL_NEEDS = frozenset({"robots", "score", "distance", "length"})
+
+
+def check_results(path: Path, results: Any) -> None:
+    """A BrokenFile naming `path` where its `results` are not the pools' results a final test
+    writes (each with its trials, each trial with its robots and scores)."""
+
+    def broken(problem: str) -> BrokenFile:
+        return BrokenFile(f"{path} is not an evaluation hcp-bench wrote: {problem}")
+
+    if not isinstance(results, list):
+        raise broken("its results are not a list")
+    for result in results:
+        if not isinstance(result, dict) or not RESULT_NEEDS <= set(result):
+            raise broken(f"a result lacks {sorted(RESULT_NEEDS)}")
+        trials = result["trials"]
+        if not isinstance(trials, list) or not trials:
+            raise broken(f"{result['pool']} has no trials")
+        for trial in trials:
+            if not isinstance(trial, dict) or not TRIAL_NEEDS <= set(trial) or not trial["robots"]:
+                raise broken(f"a trial of {result['pool']} lacks {sorted(TRIAL_NEEDS)} or its robots")
 
 
 def config_sha256(config: dict[str, Any]) -> str:
@@ -396,7 +422,17 @@ def read_rows(path: Path) -> list[dict[str, str]]:
             rows = list(reader)
     except (ValueError, csv.Error) as error:  # UnicodeDecodeError is a ValueError
         raise BrokenFile(f"{path} is not a leaderboard CSV ({type(error).__name__}: {error})") from error
-    missing = [column for column in ("task", *KEY) if column not in (reader.fieldnames or ())]
+    missing = [column for column in COLUMNS if column not in (reader.fieldnames or ())]
     if missing:
         raise BrokenFile(f"{path} is not a leaderboard CSV: it lacks the columns {missing}")
+    for line, row in enumerate(rows, start=2):  # the header is line 1
+        for column in NUMBERS:
+            try:
+                float(row[column])
+            except (TypeError, ValueError):
+                raise BrokenFile(f"{path} line {line}: {column} {row[column]!r} is not a number") from None
     return rows
+
+
+NUMBERS = ("mean", "std", "iqm", "iqm_low", "iqm_high")
+"""The columns a board's reader computes with (`leaderboard export`)."""

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import csv
+import re
 from pathlib import Path
 
-from hcp_bench.files import atomic_path
+from hcp_bench.envs.tasks import TASKS
+from hcp_bench.files import BrokenFile, atomic_path
 from hcp_bench.leaderboard.build import COLUMNS, read_rows
 
 MARKDOWN_COLUMNS = ("split", "pool", "algorithm", "preset", "budget", "seeds", "score", "iqm [95 % CI]", "command")
@@ -16,13 +18,30 @@ def collected_rows(boards: Path, task: str | None = None) -> list[dict[str, str]
     boards = Path(boards)
     if not boards.is_dir():
         raise FileNotFoundError(f"no leaderboards folder at {boards}")
-    paths = [boards / f"{task}.csv"] if task else sorted(boards.glob("*.csv"))
-    if not paths:
+    found = board_paths(boards)
+    if not found:
         raise FileNotFoundError(f"no leaderboards (TASK.csv) in {boards}: build them with hcp-bench leaderboard build")
-    if task and not paths[0].is_file():
-        known = sorted(path.stem for path in boards.glob("*.csv"))
+    if task and boards / f"{task}.csv" not in found:
+        known = sorted(path.stem for path in found)
         raise FileNotFoundError(f"no leaderboard for task {task!r} in {boards} (there are: {known})")
+    paths = [boards / f"{task}.csv"] if task else found
     return [row for path in paths for row in read_rows(path)]
+
+
+def board_paths(boards: Path) -> list[Path]:
+    """The boards in `boards`: each `TASK.csv` whose rows are all of TASK. Another CSV there (an
+    export of several tasks, say) is not one: read as one, its rows would count twice."""
+    found = []
+    for path in sorted(Path(boards).glob("*.csv")):
+        try:
+            rows = read_rows(path)
+        except BrokenFile:
+            if path.stem in TASKS:  # a board that cannot be read: say so
+                raise
+            continue  # some other CSV
+        if all(row["task"] == path.stem for row in rows) and (rows or path.stem in TASKS):
+            found.append(path)
+    return found
 
 
 def _score(row: dict[str, str]) -> str:
@@ -42,10 +61,24 @@ def markdown(rows: list[dict[str, str]]) -> str:
     lines = ["| " + " | ".join(MARKDOWN_COLUMNS) + " |", "|" + "---|" * len(MARKDOWN_COLUMNS)]
     for row in rows:
         budget = f"{row['budget_episodes']} episodes" if row["budget_episodes"] else f"{row['budget_steps']} steps"
-        cells = [row["split"], row["pool"], row["algorithm"], row["preset"], budget, row["seeds"]]
-        cells += [_score(row), _iqm(row), f"`{row['command']}`"]
+        cells = [_cell(row[name]) for name in ("split", "pool", "algorithm", "preset")]
+        cells += [budget, row["seeds"], _score(row), _iqm(row), _code(row["command"])]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _cell(text: str) -> str:
+    """`text` as one table cell: a `|` escaped (GitHub's tables read `\\|` as `|`, in code too),
+    a line break written `\\n` (the CSV keeps the text as it is)."""
+    return text.replace("|", "\\|").replace("\r", "\\r").replace("\n", "\\n")
+
+
+def _code(text: str) -> str:
+    """`text` as code in one table cell, fenced by more backticks than it holds in a row."""
+    text = _cell(text)
+    fence = "`" * (max((len(run) for run in re.findall("`+", text)), default=0) + 1)
+    pad = " " if text.startswith("`") or text.endswith("`") else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
 
 
 def export(boards: Path, path: Path, task: str | None = None, form: str = "csv") -> int:
@@ -55,6 +88,8 @@ def export(boards: Path, path: Path, task: str | None = None, form: str = "csv")
     if Path(path).is_dir() or not Path(path).name:
         raise ValueError(f"--csv {str(path)!r}: name a file to write, not a folder")
     rows = collected_rows(boards, task)
+    if any(Path(path).resolve() == board.resolve() for board in board_paths(boards)):
+        raise ValueError(f"--csv {str(path)!r} is a leaderboard: name another file to write")
     with atomic_path(path) as temporary:
         if form == "md":
             temporary.write_text(markdown(rows))

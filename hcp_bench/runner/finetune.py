@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import json
 import sys
 import time
 from collections.abc import Callable
@@ -33,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from hcp_bench.algorithms import Algorithm, construct, get_algorithm
+from hcp_bench.files import read_json
 from hcp_bench.runner.evaluation import check_evaluation, evaluate_pool
 from hcp_bench.runner.train import (
     VALIDATION_HOPPER_STEPS,
@@ -56,6 +56,8 @@ from hcp_bench.runner.train import (
 
 ARMS = ("pretrained", "scratch")
 FIELDS = ("episodes", "steps", "wall_seconds", "score", "metric")
+PLAN_NEEDS = frozenset({"algorithm", "split", "pool", "schedule", "start"})
+"""What `finetune.json` must hold (read back to go on, and to plot)."""
 SCORE_SEED = 2_000_000
 """First reset seed of a fine-tuning score (validation starts at 1,000,000, the test at 0)."""
 
@@ -141,6 +143,9 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
         for arm in ARMS[: 2 if request.scratch else 1]
         if (directory / arm / "checkpoint.pt").is_file()
     }
+    for arm in ARMS:  # read here to refuse a broken file as the user's: the arm reads them to go on
+        read_progress(directory / arm)
+        recorded_count(directory / arm)
     pretrained = None
     if not (directory / "finetune.json").exists():  # loaded here to refuse before anything is written
         pretrained = _load_onto_pool(algorithm_class, checkpoint, factory, device)
@@ -206,7 +211,7 @@ def _plan(directory: Path, info: dict, request: FinetuneRequest, schedule: dict,
     """`finetune.json`: written on the first call, and the same schedule required of every later one."""
     path = directory / "finetune.json"
     if path.exists():
-        plan = json.loads(path.read_text())
+        plan = read_json(path, PLAN_NEEDS)
         if plan["schedule"] != schedule:
             raise ValueError(
                 f"{directory} was started with {plan['schedule']}, not {schedule}: "

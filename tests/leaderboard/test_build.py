@@ -4,6 +4,7 @@ independent computation, provenance, merging under a lock, and export."""
 import csv
 import json
 import multiprocessing
+import re
 
 import numpy as np
 import pytest
@@ -306,3 +307,69 @@ def test_a_hopper_board_without_the_do_nothing_floor_says_so(tmp_path):
     said.clear()
     build(tmp_path / "runs", tmp_path / "boards", report=said.append)
     assert said == []
+
+
+def test_an_export_in_the_boards_folder_is_not_read_back_as_a_board(tmp_path, capsys):
+    """Before, every `*.csv` there was a board, so each export added its own rows again."""
+    _fake_run(tmp_path / "runs", "a", 0, [0.5])
+    boards = tmp_path / "boards"
+    build(tmp_path / "runs", boards)
+    for _ in range(3):
+        assert export(boards, boards / "all.csv") == 1
+    assert len(collected_rows(boards)) == 1
+    assert main(["leaderboard", "export", "--boards", str(boards), "--csv", str(boards / "reacher.csv")]) == 2
+    assert "is a leaderboard: name another file" in capsys.readouterr().err
+
+
+def test_markdown_keeps_one_row_per_line_whatever_the_command_holds(tmp_path):
+    """A `--set` value with a `|`, a line break or backticks: one table row of nine cells."""
+    from hcp_bench.leaderboard.export import markdown
+
+    _fake_run(tmp_path / "runs", "a", 0, [0.5])
+    (row,) = leaderboard_rows(tmp_path / "runs")
+    row = {key: str(value) for key, value in row.items()}
+    command = "hcp-bench run --set 'note=a|b' --set 'tag=x\ny' --set 'name=`q`'"
+    header, rule, line = markdown([{**row, "command": command}]).splitlines()
+    cells = [cell for cell in re.split(r"(?<!\\)\|", line)[1:-1]]
+    assert len(cells) == len(header.split("|")) - 2 == 9
+    assert cells[-1].strip() == "``hcp-bench run --set 'note=a\\|b' --set 'tag=x\\ny' --set 'name=`q`'``"
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda e: e["results"][0].update(trials=[]), "test:E has no trials"),
+        (lambda e: e["results"][0]["trials"][0].pop("score"), "a trial of test:E lacks"),
+        (lambda e: e["results"][0].pop("pool"), "a result lacks"),
+        (lambda e: e.update(results={}), "its results are not a list"),
+    ],
+    ids=["no-trials", "trial-without-score", "result-without-pool", "results-not-a-list"],
+)
+def test_an_evaluation_without_its_trials_is_named_in_one_line(change, message, tmp_path, capsys):
+    directory = _fake_run(tmp_path / "runs", "a", 0, [0.5])
+    evaluation = json.loads((directory / "evaluation.json").read_text())
+    change(evaluation)
+    (directory / "evaluation.json").write_text(json.dumps(evaluation))
+    assert main(["leaderboard", "build", "--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "boards")]) == 2
+    error = capsys.readouterr().err
+    assert f"{directory / 'evaluation.json'} is not an evaluation hcp-bench wrote: " in error and message in error
+    assert "Traceback" not in error
+
+
+def test_a_board_without_a_column_or_with_a_score_that_is_no_number_is_named_in_one_line(tmp_path, capsys):
+    _fake_run(tmp_path / "runs", "a", 0, [0.5])
+    board = build(tmp_path / "runs", tmp_path / "boards")["reacher"]
+    text = board.read_text()
+    argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards"), "--csv", str(tmp_path / "out.md")]
+    with board.open(newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    with board.open("w", newline="") as stream:  # a board without `seeds`
+        writer = csv.DictWriter(stream, [c for c in COLUMNS if c != "seeds"], extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    assert main([*argv, "--format", "md"]) == 2
+    assert "lacks the columns ['seeds']" in capsys.readouterr().err
+    board.write_text(text.replace(f",{rows[0]['mean']},", ",,", 1))
+    assert main([*argv, "--format", "md"]) == 2
+    error = capsys.readouterr().err
+    assert f"{board} line 2: mean '' is not a number" in error and "Traceback" not in error

@@ -109,6 +109,31 @@ def test_a_broken_arm_checkpoint_is_one_line_and_left_as_it_was(trained, capsys)
 
 
 @pytest.mark.parametrize(
+    "broken, text, message",
+    [
+        ("pretrained/progress.csv", "episodes,steps,wall_seconds,score,metric\nten,,1,0,success\n", "line 2 is not a"),
+        ("finetune.json", "", "is not readable JSON"),
+        ("finetune.json", "{}", "lacks ['algorithm', 'pool', 'schedule', 'split', 'start']"),
+    ],
+    ids=["arm-progress", "plan-empty", "plan-without-keys"],
+)
+def test_a_broken_fine_tuning_file_is_one_line_and_left_as_it_was(trained, broken, text, message, capsys):
+    """Before, an arm's progress.csv was read only once training went on (a traceback), and a
+    finetune.json was read without naming itself."""
+    argv = ["finetune", "--run", str(trained), "--pool", "test:D", "--episodes", "2", "--robots", "1", "--no-scratch"]
+    assert main(argv) == 0
+    path = trained / "finetune" / "test-D" / broken
+    before = path.read_text()
+    path.write_text(text)
+    capsys.readouterr()
+    assert main(argv) == 2
+    error = capsys.readouterr().err
+    assert str(path) in error and message in error and "Traceback" not in error
+    assert path.read_text() == text
+    path.write_text(before)
+
+
+@pytest.mark.parametrize(
     "argv, message",
     [
         (["--pool", "test:Q", "--episodes", "2"], "no test pool 'test:Q' (test pools: test:E,"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -386,10 +387,12 @@ def _sweep(args: argparse.Namespace) -> None:
         )
     failed = [outcome for outcome in outcomes if outcome["status"] == "failed"]
     if failed:
-        raise UserError(
-            f"{len(failed)} of {len(outcomes)} runs failed: "
-            + "; ".join(f"{outcome['directory']}: {outcome['error']}" for outcome in failed)
+        summary = f"{len(failed)} of {len(outcomes)} runs failed: " + "; ".join(
+            f"{outcome['directory']}: {outcome['error']}" for outcome in failed
         )
+        if all(outcome.get("retry") is False for outcome in failed):  # each refused the task asked of it
+            raise UserError(summary)
+        raise RunsFailed(f"{summary} (each run's sweep.log holds its traceback)")
 
 
 def _splits_list(args: argparse.Namespace) -> None:
@@ -687,6 +690,11 @@ def build_parser() -> argparse.ArgumentParser:
     return _formatted(parser)
 
 
+class RunsFailed(Exception):
+    """Runs of a sweep that failed after their retries, not for the user's input: reported in
+    one line (their tracebacks are in their logs), exit status 1."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -694,6 +702,12 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as error:
         print(f"hcp-bench: error: {error}", file=sys.stderr)
         return 2
+    except RunsFailed as error:
+        print(f"hcp-bench: error: {error}", file=sys.stderr)
+        return 1
+    except BrokenPipeError:  # the reader stopped reading (`| head`): nothing more is wanted
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nor an error at exit's flush
+        return 1
     except PATH_ERRORS as error:
         if error.filename is None:  # not about a path: a bug, with its traceback
             raise

@@ -229,3 +229,16 @@ def test_plot_names_an_unknown_split(tmp_path, capsys):
     argv = ["plot", "curves", "--split", "reacher-e", "--runs", str(tmp_path), "--out", str(tmp_path / "c.png")]
     assert main(argv) == 2
     assert "unknown split 'reacher-e'" in capsys.readouterr().err
+
+
+def test_output_into_a_closed_pipe_ends_quietly():
+    """`hcp-bench ... | head`: the reader goes away; before, two BrokenPipeError tracebacks."""
+    import subprocess
+    import sys
+
+    process = subprocess.Popen(
+        [sys.executable, "-m", "hcp_bench", "splits", "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    process.stdout.close()  # before it writes: its first line meets a closed pipe
+    _, error = process.communicate(timeout=120)
+    assert process.returncode == 1 and b"Traceback" not in error and b"BrokenPipe" not in error

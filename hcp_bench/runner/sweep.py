@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 import sys
+import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -33,20 +34,22 @@ BACKENDS = ("local", "ray")
 
 def parse_seeds(text: str) -> list[int]:
     """`0-4` -> [0, 1, 2, 3, 4]; `0,2,5` -> [0, 2, 5]; a ValueError for anything else."""
-    seeds: list[int] = []
+    ranges: list[range] = []
     try:
         for part in text.split(","):
             low, dash, high = part.strip().partition("-")
             first, last = int(low), int(high) if dash else int(low)
             if first < 0 or last < first:
                 raise ValueError
-            seeds.extend(range(first, last + 1))
+            ranges.append(range(first, last + 1))
     except ValueError:
         raise ValueError(f"--seeds {text!r}: expected a range like 0-4 or a list like 0,2,5 of seeds >= 0") from None
+    count = sum(len(seeds) for seeds in ranges)  # counted before any list is made: 0-999999999 is a typo
+    if count > MAX_SEEDS:
+        raise ValueError(f"--seeds {text!r} names {count:,} seeds; a sweep takes at most {MAX_SEEDS:,}")
+    seeds = [seed for seeds in ranges for seed in seeds]
     if len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds {text!r} names a seed twice")
-    if len(seeds) > MAX_SEEDS:
-        raise ValueError(f"--seeds {text!r} names {len(seeds):,} seeds; a sweep takes at most {MAX_SEEDS:,}")
     return seeds
 
 
@@ -143,7 +146,7 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
             log(f"cannot run: {error}")
             return {**failed_outcome(request, f"{type(error).__name__}: {error}"), "retry": False}
         except Exception as error:  # noqa: BLE001 - any failure is retried from the checkpoint, then reported
-            log(f"attempt {attempt + 1} failed: {type(error).__name__}: {error}")
+            log(f"attempt {attempt + 1} failed: {type(error).__name__}: {error}\n{traceback.format_exc()}")
             if attempt == retries:
                 return failed_outcome(request, f"{type(error).__name__}: {error}")
     raise AssertionError("unreachable")

@@ -202,6 +202,41 @@ def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
     assert [row["episodes"] for row in _rows(request.directory / "progress.csv")] == ["5", "10"]
 
 
+def test_a_run_that_crashes_logs_its_traceback_and_the_sweep_exits_1_not_2(tmp_path, monkeypatch, capsys):
+    """A bug in a run is not the user's mistake: before, the sweep said so with exit 2 and kept
+    only the error's one line. A run that refuses its task (CannotRun) is the user's: exit 2."""
+    from hcp_bench.runner import train
+
+    def crashes(request, report):
+        raise ValueError("a bug deep in training")
+
+    monkeypatch.setattr(train, "run_training", crashes)
+    (request,) = sweep_requests(["random"], ["hopper"], [0], budget=Budget(steps=1), out=tmp_path)
+    assert run_or_resume(request, retries=0)["error"] == "ValueError: a bug deep in training"
+    log = (request.directory / "sweep.log").read_text()
+    assert "Traceback (most recent call last)" in log and "in crashes" in log
+
+    outcomes = {
+        "crashed": [{"directory": "runs/a", "status": "failed", "error": "ValueError: a bug"}],
+        "refused": [{"directory": "runs/b", "status": "failed", "error": "CannotRun: no goal env", "retry": False}],
+    }
+    argv = ["sweep", "--algos", "random", "--splits", "hopper", "--steps", "1", "--out", str(tmp_path / "runs")]
+    for kind, code in (("crashed", 1), ("refused", 2)):
+        monkeypatch.setattr(sweep_module, "sweep", lambda requests, kind=kind, **options: outcomes[kind])
+        assert main(argv) == code
+        error = capsys.readouterr().err
+        assert "1 of 1 runs failed" in error and ("sweep.log holds its traceback" in error) == (kind == "crashed")
+
+
+def test_a_huge_seed_range_is_refused_before_it_is_listed(capsys):
+    import time
+
+    started = time.perf_counter()
+    with pytest.raises(ValueError, match="names 1,000,000,001 seeds; a sweep takes at most 1,000"):
+        parse_seeds("0-1000000000")
+    assert time.perf_counter() - started < 1.0  # before: a list of a billion seeds (minutes, gigabytes)
+
+
 def test_a_local_worker_that_dies_breaks_no_sweep(tmp_path):
     """SIGKILL of a local worker mid-run (as the OOM killer would): its run goes on from its
     checkpoint in a new process pool, and the run that had not begun runs there too."""

@@ -240,7 +240,8 @@ def _eval(args: argparse.Namespace) -> None:
             algorithm = construct(algorithm_class, algorithm_class.preset("paper"), factory, seed=args.algo_seed)
         tests = list(pools_to_test(split))
         named = load_split(split).pool_named  # either case: test:e is test:E
-        pools = [tests[0] if pool == HELD_OUT else named(pool) for pool in _pool_list(args.pool)] or tests
+        pools = list(dict.fromkeys(tests[0] if pool == HELD_OUT else named(pool) for pool in _pool_list(args.pool)))
+        pools = pools or tests  # each once: `test:e,held-out` names test:E twice
         for pool in pools:
             check_evaluation(split, pool, args.trials, args.robots, args.hopper_steps)
     results = []  # what fails from here on is not the user's
@@ -302,6 +303,8 @@ def _leaderboard_build(args: argparse.Namespace) -> None:
 def _leaderboard_export(args: argparse.Namespace) -> None:
     from hcp_bench.leaderboard import export
 
+    if not Path(args.csv).parent.is_dir():  # as plot's --out: a typo in the folder is not made one
+        raise UserError(f"--csv {args.csv}: no directory {Path(args.csv).parent}")
     with reading_user_input():  # an unknown task, a missing or broken leaderboard, --csv a folder
         count = export(Path(args.boards), Path(args.csv), args.task, args.format)
     print(f"{count} rows to {args.csv}")
@@ -544,7 +547,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     bank = commands.add_parser("bank", help="the frozen robot bank").add_subparsers(dest="action", required=True)
     generate = bank.add_parser("generate", help="(re)generate the bank and the split manifests")
-    generate.add_argument("--out", help="write the bank elsewhere (splits are then left alone)")
+    generate.add_argument(
+        "--out", help="write the bank elsewhere, leaving the splits alone (default: the packaged bank and splits)"
+    )
     generate.add_argument("--force", action="store_true", help="overwrite an existing bank")
     generate.set_defaults(run=_bank_generate)
     bank.add_parser("verify", help="check the bank's hash and that every split resolves").set_defaults(run=_bank_verify)
@@ -553,7 +558,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--algo", help="a registered algorithm (hcp-bench algos list)")
     run.add_argument("--split", help="a split (hcp-bench splits list)")
     run.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its last checkpoint")
-    run.add_argument("--task", help="the split's task, for splits with several (dynamics-only, novel)")
+    run.add_argument(
+        "--task", help="the split's task, for splits with several: dynamics-only, novel (default: its only task)"
+    )
     run.add_argument(
         "--preset",
         choices=("smoke", "cpu", "paper"),
@@ -579,7 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--zero-shot",
         metavar="POOLS",
         help="test pools (comma-separated, e.g. test:E; held-out: the split's own) also scored at every "
-        "validation, for zero-shot curves",
+        "validation, for zero-shot curves (default: none)",
     )
     run.add_argument(
         "--device", help="auto (CUDA where present), cpu or cuda; default: auto, and with --resume the run's own"
@@ -649,12 +656,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--algos", required=True, help="algorithms, comma-separated")
     sweep.add_argument("--splits", required=True, help="splits, comma-separated")
     sweep.add_argument("--seeds", default="0", help="seeds: a range 0-4 or a list 0,2,5")
-    sweep.add_argument("--task", help="the task, for splits with several")
+    sweep.add_argument("--task", help="the task, for splits with several (default: each split's only task)")
     sweep.add_argument("--preset", choices=("smoke", "cpu", "paper"), default="smoke", help="every run's preset")
     sweep_budget = sweep.add_mutually_exclusive_group()
     sweep_budget.add_argument("--episodes", type=int, help="training episodes per run (default: the preset's budget)")
-    sweep_budget.add_argument("--steps", type=int, help="training env steps per run")
-    sweep.add_argument("--zero-shot", metavar="POOLS", help="as run's; held-out: each split's held-out pool")
+    sweep_budget.add_argument("--steps", type=int, help="training env steps per run (default: the preset's budget)")
+    sweep.add_argument(
+        "--zero-shot", metavar="POOLS", help="as run's; held-out: each split's held-out pool (default: none)"
+    )
     sweep.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="as run's, for every run")
     sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="a process pool here, or Ray")
     sweep.add_argument("--address", help="a Ray cluster's address (default: start a local Ray instance)")
@@ -671,7 +680,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning curves, zero-shot success per test pool, the damping-stress violins, or a fine-tuning run",
     )
     plot.add_argument("--run", dest="run_dir", help="finetune: the run directory that was fine-tuned")
-    plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot)")
+    plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot; damping: damping-stress)")
     plot.add_argument(
         "--pool",
         help="curves: val (the default), or a test pool the runs scored (run --zero-shot); "

@@ -14,6 +14,8 @@ from hcp_bench.files import atomic_path
 
 FORMAT = 1
 """Version of the checkpoint layout."""
+PAYLOAD_TYPES = {"algorithm": str, "config": dict, "seed": int, "state": dict}
+"""What a checkpoint holds beside its format."""
 
 
 def write_checkpoint(
@@ -42,6 +44,9 @@ def read_checkpoint(path: str | Path, algorithm: str) -> dict[str, Any]:
         raise ValueError(f"{path} cannot be read: {_what_failed(error)}") from error
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise ValueError(f"{path} is not an hcp-bench checkpoint (format {FORMAT})")
+    wrong = [key for key, kind in PAYLOAD_TYPES.items() if not isinstance(payload.get(key), kind)]
+    if wrong:
+        raise ValueError(f"{path} is not an hcp-bench checkpoint: it lacks {wrong} as written")
     if payload["algorithm"] != algorithm:
         raise ValueError(f"{path} is a checkpoint of {payload['algorithm']!r}, not of {algorithm!r}")
     return payload

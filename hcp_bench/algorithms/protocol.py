@@ -190,7 +190,14 @@ class Algorithm(ABC):
         from hcp_bench.algorithms.checkpoint import read_checkpoint
 
         checkpoint = read_checkpoint(path, cls.name)
-        config = cls.Config(**checkpoint["config"])
+        try:
+            config = cls.Config(**checkpoint["config"])
+        except TypeError as error:  # a field this version of the algorithm does not have, or lacks
+            raise ValueError(f"{path}: its config does not fit {cls.name}'s ({error})") from error
         algorithm = construct(cls, config, env_factory, seed=checkpoint["seed"], device=device)
-        algorithm.load_state_dict(checkpoint["state"])
+        try:
+            algorithm.load_state_dict(checkpoint["state"])
+        except (KeyError, RuntimeError) as error:  # a state without a part, or of other shapes
+            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
+            raise ValueError(f"{path}: its state does not fit {cls.name} ({type(error).__name__}: {first})") from error
         return algorithm

@@ -235,6 +235,11 @@ def plan_run(request: RunRequest) -> RunPlan:
         raise ValueError(f"--seed {request.seed}: expected a seed of 0 or more")
     if request.budget is None:
         request = dataclasses.replace(request, budget=default_budget(algorithm_class, request.preset, task))
+    unit, count = (
+        ("steps", request.budget.steps) if request.budget.steps is not None else ("episodes", request.budget.episodes)
+    )
+    if algorithm_class.learns and count == 0:  # it would be tested, and ranked, untrained
+        raise ValueError(f"--{unit} 0: {request.algorithm} learns; give it a budget of 1 or more")
     return RunPlan(request, algorithm_class, config, task)
 
 
@@ -729,11 +734,35 @@ def info_of(directory: Path) -> dict[str, Any]:
     path = Path(directory) / "run.json"
     if not path.is_file():
         raise FileNotFoundError(f"{directory} is not a run directory (it has no run.json)")
-    return read_json(path, RUN_KEYS)
+    info = read_json(path, RUN_KEYS)
+    wrong = [
+        f"{key} {info[key]!r} is not {kind.__name__}"
+        for key, kind in RUN_TYPES.items()
+        if key in info and not isinstance(info[key], kind)
+    ]
+    if wrong:
+        raise BrokenFile(f"{path} is not a run hcp-bench wrote: {'; '.join(wrong)}")
+    try:
+        split_task(info["split"], info["task"])  # a split that is gone, or a task it does not have
+    except ValueError as error:
+        raise BrokenFile(f"{path}: {error}") from None
+    return info
 
 
 RUN_KEYS = frozenset({"algorithm", "split", "task", "preset", "seed", "budget"})
 """What every `run.json` holds."""
+RUN_TYPES = {
+    "algorithm": str,
+    "split": str,
+    "task": str,
+    "preset": str,
+    "seed": int,
+    "budget": dict,
+    "protocol": dict,
+    "overrides": list,
+    "config": dict,
+}
+"""The type of each field of `run.json` that a run is read back by."""
 
 
 def _request_of(info: dict[str, Any], directory: Path) -> RunRequest:

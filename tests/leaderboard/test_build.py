@@ -269,6 +269,9 @@ def test_export_refuses_a_missing_folder_a_broken_board_or_a_folder_for_its_file
     build(tmp_path / "runs", tmp_path / "boards")
     assert main(["leaderboard", "export", "--csv", str(tmp_path), "--boards", str(tmp_path / "boards")]) == 2
     assert "name a file to write, not a folder" in capsys.readouterr().err
+    missing = tmp_path / "no-such-folder" / "all.csv"
+    assert main(["leaderboard", "export", "--csv", str(missing), "--boards", str(tmp_path / "boards")]) == 2
+    assert f"no directory {missing.parent}" in capsys.readouterr().err and not missing.parent.exists()
 
 
 def test_a_run_resumed_at_other_commits_names_them_all(tmp_path):

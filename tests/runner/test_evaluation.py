@@ -84,8 +84,8 @@ def test_eval_tests_a_trained_run_and_prints_json(tmp_path, capsys):
     assert main(train) == 0
     capsys.readouterr()
     run = tmp_path / "hcp-e-reacher-E-seed0"
-    argv = ["eval", "--run", str(run), "--pool", "test:e,VAL", "--trials", "2", "--robots", "1", "--json"]  # any case
-    assert main(argv) == 0
+    argv = ["eval", "--run", str(run), "--pool", "test:e,VAL,held-out", "--trials", "2", "--robots", "1", "--json"]
+    assert main(argv) == 0  # any case; test:E named twice (held-out) is tested once
     output = json.loads(capsys.readouterr().out)
     assert output["algorithm"] == "hcp-e" and [r["pool"] for r in output["results"]] == ["test:E", "val"]
     assert all(0.0 <= r["mean"] <= 1.0 and len(r["trials"]) == 2 for r in output["results"])

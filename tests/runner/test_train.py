@@ -44,6 +44,8 @@ def test_run_refuses_to_overwrite_a_run(tmp_path, capsys):
         (["--algo", "random", "--split", "reacher-E", "--task", "hopper"], "not 'hopper'"),
         (["--algo", "random", "--split", "reacher-Q"], "unknown split"),
         (["--algo", "random", "--split", "reacher-E", "--episodes", "-1"], "count >= 0"),
+        (["--algo", "ppo", "--split", "reacher-E", "--episodes", "0"], "--episodes 0: ppo learns"),  # ranked untrained
+        (["--algo", "hcp-e", "--split", "reacher-E", "--steps", "0"], "--steps 0: hcp-e learns"),
         (["--algo", "hcp-e", "--split", "reacher-E", "--preset", "paper"], "give --episodes or --steps"),
         (["--algo", "oracle", "--split", "hopper"], "oracle acts on manipulator tasks"),
     ],
@@ -486,6 +488,64 @@ def test_a_corrupt_checkpoint_is_one_line_and_left_as_it_is(tmp_path, capsys):
     assert "cannot be read" in error and len(error.strip().splitlines()) == 1
     assert "weights_only=False" not in error  # torch's advice, wrong for a broken file
     assert (directory / "checkpoint.pt").read_bytes() == b"truncated"
+
+
+@pytest.fixture(scope="module")
+def short_ddpg_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs")
+    assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "2", "--out", str(out)]) == 0
+    return out / "ddpg-her-reacher-E-seed0"
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda p: p["config"].update(bogus=1), "its config does not fit ddpg-her's"),
+        (lambda p: p["state"].pop("actor"), "its state does not fit ddpg-her (KeyError"),
+        (lambda p: p.pop("state"), "is not an hcp-bench checkpoint: it lacks ['state']"),
+    ],
+    ids=["config-of-another-version", "state-without-a-network", "no-state"],
+)
+def test_a_checkpoint_that_reads_but_does_not_fit_is_one_line(short_ddpg_run, change, message, tmp_path, capsys):
+    """Before, a traceback from deep in `Config(**...)` or `load_state_dict`."""
+    import shutil
+
+    import torch
+
+    directory = tmp_path / "run"
+    shutil.copytree(short_ddpg_run, directory)
+    payload = torch.load(directory / "checkpoint.pt", weights_only=True)
+    change(payload)
+    torch.save(payload, directory / "checkpoint.pt")
+    capsys.readouterr()
+    assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "1"]) == 2
+    error = capsys.readouterr().err
+    assert f"{directory / 'checkpoint.pt'}" in error and message in error and len(error.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"budget": 5}, "is not a run hcp-bench wrote: budget 5 is not dict"),
+        ({"seed": "x"}, "seed 'x' is not int"),
+        ({"task": "hopper"}, "split 'reacher-E' has tasks ['reacher'], not 'hopper'"),
+        ({"split": "reacher-Q"}, "reacher-Q"),
+    ],
+    ids=["budget", "seed", "task-of-another-split", "split-gone"],
+)
+def test_a_run_json_with_wrong_fields_is_one_line(short_ddpg_run, change, message, tmp_path, capsys):
+    import shutil
+
+    directory = tmp_path / "run"
+    shutil.copytree(short_ddpg_run, directory)
+    (directory / "evaluation.json").unlink()
+    info = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**info, **change}))
+    capsys.readouterr()
+    for argv in (["run", "--resume", str(directory)], ["eval", "--run", str(directory), "--robots", "1"]):
+        assert main(argv) == 2
+        error = capsys.readouterr().err
+        assert f"{directory / 'run.json'}" in error and message in error and len(error.strip().splitlines()) == 1
 
 
 def test_a_broken_file_of_an_interrupted_run_is_named_in_one_line_on_resume(tmp_path, capsys):

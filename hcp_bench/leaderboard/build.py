@@ -354,10 +354,10 @@ def build(
     sweep builds after every run and checks once, at its end).
     """
     out = Path(out)
+    by_task: dict[str, list[dict[str, Any]]] = defaultdict(list)
+    for row in leaderboard_rows(Path(runs)):  # before the lock: a broken run leaves no folder behind
+        by_task[row["task"]].append(row)
     with locked(out):
-        by_task: dict[str, list[dict[str, Any]]] = defaultdict(list)
-        for row in leaderboard_rows(Path(runs)):
-            by_task[row["task"]].append(row)
         written = {}
         for task, rows in by_task.items():
             path = out / f"{task}.csv"

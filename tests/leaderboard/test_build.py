@@ -124,7 +124,7 @@ def test_a_broken_run_file_is_named_in_one_line_and_no_board_is_written(broken, 
     assert main(["leaderboard", "build", "--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "boards")]) == 2
     error = capsys.readouterr().err
     assert f"{directory / broken} {message}" in error and "Traceback" not in error
-    assert not list(tmp_path.glob("boards/*.csv"))
+    assert not (tmp_path / "boards").exists()  # not even the folder, with only its lock in it
 
 
 def test_export_writes_csv_or_markdown_and_names_a_missing_board(tmp_path, capsys):

@@ -708,14 +708,19 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         args.run(args)
+        sys.stdout.flush()  # here, not at exit: a pipe's reader may be gone (stdout to a pipe is buffered)
     except UserError as error:
         print(f"hcp-bench: error: {error}", file=sys.stderr)
         return 2
     except RunsFailed as error:
         print(f"hcp-bench: error: {error}", file=sys.stderr)
         return 1
-    except BrokenPipeError:  # the reader stopped reading (`| head`): nothing more is wanted
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nor an error at exit's flush
+    except BrokenPipeError:
+        if not _reader_gone():  # another pipe (a worker's, a socket): a bug, with its traceback
+            raise
+        # the reader of stdout stopped reading (`| head`): nothing more is wanted, nor an error
+        # when the interpreter flushes stdout at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except PATH_ERRORS as error:
         if error.filename is None:  # not about a path: a bug, with its traceback
@@ -723,6 +728,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hcp-bench: error: {error.filename}: {error.strerror}", file=sys.stderr)
         return 2
     return 0
+
+
+def _reader_gone() -> bool:
+    """Whether stdout is a pipe whose reader has closed it."""
+    import select
+
+    try:
+        poller = select.poll()
+        poller.register(sys.stdout.fileno(), select.POLLERR)
+        return bool(poller.poll(0))
+    except (AttributeError, OSError, ValueError):  # no poll, or stdout is no file
+        return False
 
 
 PATH_ERRORS = (IsADirectoryError, NotADirectoryError, FileExistsError, PermissionError)

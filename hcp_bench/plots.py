@@ -171,10 +171,12 @@ def curve_lines(runs: Path, split: str, pool: str = "val") -> tuple[str, str, di
     for label, seeds in found.items():
         points = min(len(rows) for rows in seeds)
         try:
-            x = np.array([[int(row[unit]) for row in rows[:points]] for rows in seeds], dtype=float)
+            counts = [np.array([int(row[unit]) for row in rows], dtype=float) for rows in seeds]
         except ValueError:  # a blank count: a plug-in that counts its budget's unit only
             raise NoRuns(f"{label} does not count {unit}: plot it apart from runs budgeted in {unit}") from None
-        spacing = np.diff(x, axis=1).min() if points > 1 else np.inf
+        x = np.array([seed[:points] for seed in counts])
+        gaps = [np.diff(seed).min() for seed in counts if len(seed) > 1]  # each seed's interval, all its rows
+        spacing = min(gaps) if gaps else x.mean()  # one row each: their counts themselves
         if np.any(np.ptp(x, axis=0) > spacing / 2):
             raise NoRuns(f"the seeds of {label} were validated at different {unit} counts: plot them apart")
         scores = np.array([[float(row[column]) for row in rows[:points]] for rows in seeds])

@@ -233,11 +233,16 @@ def test_plot_names_an_unknown_split(tmp_path, capsys):
 
 def test_output_into_a_closed_pipe_ends_quietly():
     """`hcp-bench ... | head`: the reader goes away; before, two BrokenPipeError tracebacks."""
+    import os
     import subprocess
     import sys
 
+    environment = {key: value for key, value in os.environ.items() if key != "PYTHONUNBUFFERED"}  # buffered, as usual
     process = subprocess.Popen(
-        [sys.executable, "-m", "hcp_bench", "splits", "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        [sys.executable, "-m", "hcp_bench", "splits", "list"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=environment,
     )
     process.stdout.close()  # before it writes: its first line meets a closed pipe
     _, error = process.communicate(timeout=120)

@@ -199,6 +199,14 @@ def test_seeds_validated_at_other_intervals_are_refused_not_averaged(tmp_path, c
     assert "the seeds of hcp-e were validated at different episodes counts" in capsys.readouterr().err
 
 
+def test_a_seed_with_one_validation_at_another_interval_is_refused_too(tmp_path, capsys):
+    _progress_rows(_fake_run(tmp_path, "hcp-e-0", 0, [0.5]), [(500, 0, 0.2), (1000, 0, 0.4), (1500, 0, 0.5)])
+    _progress_rows(_fake_run(tmp_path, "hcp-e-1", 1, [0.5]), [(1000, 0, 0.4)])  # --eval-every 1000
+    out = tmp_path / "curves.png"
+    assert main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 2
+    assert "validated at different episodes counts" in capsys.readouterr().err
+
+
 def test_runs_of_another_version_or_bank_are_other_lines_as_they_are_other_rows(tmp_path):
     from hcp_bench.plots import _runs
 

@@ -198,6 +198,8 @@ class Algorithm(ABC):
         try:
             algorithm.load_state_dict(checkpoint["state"])
         except (KeyError, RuntimeError) as error:  # a state without a part, or of other shapes
+            if isinstance(error, RuntimeError) and not str(error).startswith("Error(s) in loading state_dict"):
+                raise  # out of memory, a device error: not the file's fault
             first = str(error).strip().splitlines()[0] if str(error).strip() else ""
             raise ValueError(f"{path}: its state does not fit {cls.name} ({type(error).__name__}: {first})") from error
         return algorithm

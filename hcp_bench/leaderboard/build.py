@@ -422,7 +422,7 @@ def read_rows(path: Path) -> list[dict[str, str]]:
             rows = list(reader)
     except (ValueError, csv.Error) as error:  # UnicodeDecodeError is a ValueError
         raise BrokenFile(f"{path} is not a leaderboard CSV ({type(error).__name__}: {error})") from error
-    missing = [column for column in COLUMNS if column not in (reader.fieldnames or ())]
+    missing = [column for column in READ_NEEDS if column not in (reader.fieldnames or ())]
     if missing:
         raise BrokenFile(f"{path} is not a leaderboard CSV: it lacks the columns {missing}")
     for line, row in enumerate(rows, start=2):  # the header is line 1
@@ -436,3 +436,6 @@ def read_rows(path: Path) -> list[dict[str, str]]:
 
 NUMBERS = ("mean", "std", "iqm", "iqm_low", "iqm_high")
 """The columns a board's reader computes with (`leaderboard export`)."""
+READ_NEEDS = ("task", *KEY, "metric", *NUMBERS, "seeds", "seed_list", "command")
+"""The columns a board must have to be merged and exported. The others may be missing (a board
+from before they were added: a rebuild fills them in)."""

@@ -88,7 +88,13 @@ def export(boards: Path, path: Path, task: str | None = None, form: str = "csv")
     if Path(path).is_dir() or not Path(path).name:
         raise ValueError(f"--csv {str(path)!r}: name a file to write, not a folder")
     rows = collected_rows(boards, task)
-    if any(Path(path).resolve() == board.resolve() for board in board_paths(boards)):
+    in_boards = Path(path).resolve().parent == Path(boards).resolve()
+    if (
+        in_boards
+        and Path(path).suffix == ".csv"
+        and Path(path).stem in TASKS
+        or any(Path(path).resolve() == board.resolve() for board in board_paths(boards))
+    ):  # a board, or the name `build` would take for one
         raise ValueError(f"--csv {str(path)!r} is a leaderboard: name another file to write")
     with atomic_path(path) as temporary:
         if form == "md":

@@ -398,7 +398,8 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
     try:
         task = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_run)
         command = list(sys.argv)  # each run records the sweep's command, not a Ray worker's
-        pending.update({task.remote(request, command): index for index, request in enumerate(requests)})
+        for index, request in enumerate(requests):  # each held as submitted: a Ctrl-C here cancels it too
+            pending[task.remote(request, command)] = index
         outcomes: list[dict[str, Any]] = [{} for _ in requests]
         while pending:  # as each finishes
             (reference,), _ = ray.wait(list(pending), num_returns=1)
@@ -414,7 +415,10 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
         return outcomes
     except BaseException:  # Ctrl-C or an error here: a cluster would run the tasks on to their ends
         for reference in pending:  # they resume from their checkpoints
-            ray.cancel(reference, force=True)
+            try:
+                ray.cancel(reference, force=True)
+            except Exception:  # noqa: BLE001 - the cluster may be gone: the error that brought us here is raised
+                pass
         raise
     finally:
         if started_here:

@@ -519,9 +519,19 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         save_checkpoint(algorithm, directory, unit, done)
     pools = pools_to_test(request.split)
     stored = {pool: stored_result(algorithm, request, plan.task, pool, directory) for pool in pools}
-    to_run = [pool for pool in pools if stored[pool] is None]
-    tests = [
-        tested(algorithm, request, plan.task, pool, stored[pool], report, directory, bar, _after(pool, to_run))
+    to_run = [pool for pool in pools if stored[pool] is None]  # for the time left
+    tests = [  # a pool with no result yet is looked up again: a sweep's other run may have tested it since
+        tested(
+            algorithm,
+            request,
+            plan.task,
+            pool,
+            stored[pool] or stored_result(algorithm, request, plan.task, pool, directory),
+            report,
+            directory,
+            bar,
+            _after(pool, to_run),
+        )
         for pool in pools
     ]
     results = [result for result, _ in tests]

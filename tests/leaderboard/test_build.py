@@ -376,3 +376,30 @@ def test_a_board_without_a_column_or_with_a_score_that_is_no_number_is_named_in_
     assert main([*argv, "--format", "md"]) == 2
     error = capsys.readouterr().err
     assert f"{board} line 2: mean '' is not a number" in error and "Traceback" not in error
+
+
+def test_a_board_from_before_a_column_was_added_is_still_merged_and_exported(tmp_path):
+    """Boards written before `trained_episodes` and `trained_steps` existed lack them: a rebuild
+    fills them in rather than refusing the board it would fix."""
+    _fake_run(tmp_path / "runs", "a", 0, [0.5])
+    board = build(tmp_path / "runs", tmp_path / "boards")["reacher"]
+    with board.open(newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    older = [c for c in COLUMNS if c not in ("trained_episodes", "trained_steps")]
+    with board.open("w", newline="") as stream:
+        writer = csv.DictWriter(stream, older, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    assert export(tmp_path / "boards", tmp_path / "all.csv") == 1
+    build(tmp_path / "runs", tmp_path / "boards")
+    (row,) = collected_rows(tmp_path / "boards")
+    assert row["trained_episodes"] == "100"
+
+
+def test_an_export_is_not_written_where_build_would_take_it_for_a_board(tmp_path, capsys):
+    _fake_run(tmp_path / "runs", "a", 0, [0.5])
+    build(tmp_path / "runs", tmp_path / "boards")
+    argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards"), "--task", "reacher"]
+    assert main([*argv, "--csv", str(tmp_path / "boards" / "hopper.csv")]) == 2  # no hopper board yet
+    assert "is a leaderboard: name another file" in capsys.readouterr().err
+    assert not (tmp_path / "boards" / "hopper.csv").exists()

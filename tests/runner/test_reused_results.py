@@ -69,6 +69,33 @@ def test_the_time_left_counts_only_the_pools_still_to_run(tmp_path, monkeypatch)
     assert sum("reused" in line for line in lines) == 7
 
 
+def test_a_pool_another_run_tested_meanwhile_is_reused_not_tested_again(tmp_path, monkeypatch):
+    """Two reference runs of a sweep share pools: what one stores while the other tests an
+    earlier pool is read when the other comes to it (a pool takes up to hours)."""
+    from hcp_bench.runner import evaluation
+
+    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
+    run_training(RunRequest(algorithm="zero-action", split="reacher-E", out=tmp_path), report=lambda line: None)
+    kept = {}
+    for stored in (tmp_path / REUSED_RESULTS).iterdir():
+        pool = json.loads(stored.read_text())["pool"]
+        if pool in ("test:C", "test:G"):
+            kept[pool] = (stored, stored.read_text())
+            stored.unlink()
+    real, tested = evaluation.evaluate_pool, []
+
+    def another_run_stores_test_g(algorithm, split, pool, *args, **kwargs):
+        tested.append(pool)
+        path, text = kept["test:G"]
+        path.write_text(text)  # the other run finished test:G while this one tests test:C
+        return real(algorithm, split, pool, *args, **kwargs)
+
+    monkeypatch.setattr(evaluation, "evaluate_pool", another_run_stores_test_g)
+    lines = []
+    run_training(RunRequest(algorithm="zero-action", split="reacher-H", out=tmp_path), report=lines.append)
+    assert tested == ["test:C"] and any(line.startswith("test:G: reused") for line in lines)
+
+
 def test_a_resumed_reference_row_says_it_goes_on_with_its_final_test(tmp_path, capsys):
     from hcp_bench.cli import main
 

@@ -15,6 +15,12 @@ MARKDOWN_COLUMNS = ("split", "pool", "algorithm", "preset", "budget", "seeds", "
 
 def collected_rows(boards: Path, task: str | None = None) -> list[dict[str, str]]:
     """The rows of `boards/<task>.csv`, or of every board."""
+    _, chosen = _chosen_boards(boards, task)
+    return [row for path in chosen for row in read_rows(path)]
+
+
+def _chosen_boards(boards: Path, task: str | None) -> tuple[list[Path], list[Path]]:
+    """Every board, and `boards/<task>.csv` or every board; a FileNotFoundError where there is none."""
     boards = Path(boards)
     if not boards.is_dir():
         raise FileNotFoundError(f"no leaderboards folder at {boards}")
@@ -24,8 +30,7 @@ def collected_rows(boards: Path, task: str | None = None) -> list[dict[str, str]
     if task and boards / f"{task}.csv" not in found:
         known = sorted(path.stem for path in found)
         raise FileNotFoundError(f"no leaderboard for task {task!r} in {boards} (there are: {known})")
-    paths = [boards / f"{task}.csv"] if task else found
-    return [row for path in paths for row in read_rows(path)]
+    return found, [boards / f"{task}.csv"] if task else found
 
 
 def board_paths(boards: Path) -> list[Path]:
@@ -87,15 +92,16 @@ def export(boards: Path, path: Path, task: str | None = None, form: str = "csv")
         raise ValueError(f"format: expected csv or md, got {form!r}")
     if Path(path).is_dir() or not Path(path).name:
         raise ValueError(f"--csv {str(path)!r}: name a file to write, not a folder")
-    rows = collected_rows(boards, task)
+    found, chosen = _chosen_boards(boards, task)
     in_boards = Path(path).resolve().parent == Path(boards).resolve()
     if (
         in_boards
         and Path(path).suffix == ".csv"
         and Path(path).stem in TASKS
-        or any(Path(path).resolve() == board.resolve() for board in board_paths(boards))
+        or any(Path(path).resolve() == board.resolve() for board in found)
     ):  # a board, or the name `build` would take for one
         raise ValueError(f"--csv {str(path)!r} is a leaderboard: name another file to write")
+    rows = [row for board in chosen for row in read_rows(board)]
     with atomic_path(path) as temporary:
         if form == "md":
             temporary.write_text(markdown(rows))

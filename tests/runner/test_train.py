@@ -230,7 +230,12 @@ def test_a_run_validates_as_it_goes_and_tests_every_pool_at_the_end(tmp_path, ca
 
 
 def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
-    """Kills `hcp-bench run` at a random point after its first row, then resumes it."""
+    """Kills `hcp-bench run` at a random point after its first row, then resumes it.
+
+    The point is drawn in two steps, a row (the third is the last: the kill then falls in the
+    final test) and a moment after it, so that the kill lands inside the run on a fast machine
+    as on a slow one.
+    """
     import random
     import signal
     import subprocess
@@ -241,10 +246,14 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     command = [sys.executable, "-m", "hcp_bench", "run", "--algo", "ddpg-her", "--split", "reacher-E"]
     process = subprocess.Popen([*command, "--episodes", "15", "--out", str(out)], stdout=subprocess.DEVNULL)
     directory = out / "ddpg-her-reacher-E-seed0"
+    after_row = random.randint(1, 3)
     deadline = time.monotonic() + 300
-    while not (directory / "progress.csv").exists() and time.monotonic() < deadline and process.poll() is None:
-        time.sleep(0.2)
-    time.sleep(random.uniform(0.0, 8.0))
+    while time.monotonic() < deadline and process.poll() is None:
+        if (directory / "progress.csv").exists() and len(_progress(directory)) >= after_row:
+            break
+        time.sleep(0.05)
+    time.sleep(random.uniform(0.0, 1.0))
+    assert process.poll() is None, "the run ended before the kill"
     process.send_signal(signal.SIGKILL)
     process.wait()
     before = _progress(directory)
@@ -254,7 +263,7 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     rows = _progress(directory)
     assert [int(row["episodes"]) for row in rows] == [5, 10, 15]
     (resume,) = json.loads((directory / "run.json").read_text())["resumes"]  # its commit, for the row's provenance
-    assert set(resume) >= {"episodes", "git_commit", "command", "at"} and resume["episodes"] in (0, 5, 10)
+    assert set(resume) >= {"episodes", "git_commit", "command", "at"} and resume["episodes"] in (0, 5, 10, 15)
     # the rows written before the kill are kept as they were; a row whose checkpoint the kill
     # cut off (each row is written first) is measured again by the policy that reaches it
     kept = [row for row in before if int(row["episodes"]) <= resume["episodes"]]

@@ -366,7 +366,7 @@ def _sweep(args: argparse.Namespace) -> None:
         budget = Budget(steps=args.steps) if args.steps is not None else budget
         requests = sweep_requests(
             [name.strip() for name in args.algos.split(",")],
-            [name.strip() for name in args.splits.split(",")],
+            [_split_name(name.strip()) for name in args.splits.split(",")],
             parse_seeds(args.seeds),
             preset=args.preset,
             budget=budget,
@@ -470,6 +470,13 @@ def _type_name(name: str) -> str:
     return by_lower.get(name.lower(), name)
 
 
+def _split_name(name: str) -> str:
+    """A split in either case (`reacher-e`, `Hopper`): the name its manifest has."""
+    from hcp_bench.robots.splits import split_named
+
+    return split_named(name)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse's parser, its errors in one line (the usage is one `--help` away)."""
 
@@ -542,7 +549,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     splits.add_parser("list", help="names and descriptions").set_defaults(run=_splits_list)
     show_split = splits.add_parser("show", help="a split's manifest, hash and pool sizes")
-    show_split.add_argument("name", help="a split (hcp-bench splits list)")
+    show_split.add_argument("name", type=_split_name, help="a split (hcp-bench splits list)")
     show_split.set_defaults(run=_splits_show)
 
     bank = commands.add_parser("bank", help="the frozen robot bank").add_subparsers(dest="action", required=True)
@@ -556,7 +563,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = commands.add_parser("run", help="train a registered algorithm on a split's training pool and save it")
     run.add_argument("--algo", help="a registered algorithm (hcp-bench algos list)")
-    run.add_argument("--split", help="a split (hcp-bench splits list)")
+    run.add_argument("--split", type=_split_name, help="a split (hcp-bench splits list)")
     run.add_argument("--resume", metavar="DIR", help="continue an interrupted run from its last checkpoint")
     run.add_argument(
         "--task", help="the split's task, for splits with several: dynamics-only, novel (default: its only task)"
@@ -614,7 +621,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--algo", help="the algorithm (oracle, zero-action, random need no --run)")
     evaluate.add_argument("--run", dest="run_dir", help="a run directory written by `hcp-bench run`")
-    evaluate.add_argument("--split", help="the split whose pools to test (default: the run's split)")
+    evaluate.add_argument("--split", type=_split_name, help="the split whose pools to test (default: the run's split)")
     evaluate.add_argument(
         "--task", help="the split's task, for splits with several (default: the run's task, or the split's only one)"
     )
@@ -680,7 +687,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="learning curves, zero-shot success per test pool, the damping-stress violins, or a fine-tuning run",
     )
     plot.add_argument("--run", dest="run_dir", help="finetune: the run directory that was fine-tuned")
-    plot.add_argument("--split", help="the split whose runs to draw (curves, zero-shot; damping: damping-stress)")
+    plot.add_argument(
+        "--split", type=_split_name, help="the split whose runs to draw (curves, zero-shot; damping: damping-stress)"
+    )
     plot.add_argument(
         "--pool",
         help="curves: val (the default), or a test pool the runs scored (run --zero-shot); "

@@ -226,9 +226,20 @@ def test_an_algorithm_in_the_wrong_case_is_pointed_to_its_name(capsys):
 
 
 def test_plot_names_an_unknown_split(tmp_path, capsys):
-    argv = ["plot", "curves", "--split", "reacher-e", "--runs", str(tmp_path), "--out", str(tmp_path / "c.png")]
+    argv = ["plot", "curves", "--split", "reacher-q", "--runs", str(tmp_path), "--out", str(tmp_path / "c.png")]
     assert main(argv) == 2
-    assert "unknown split 'reacher-e'" in capsys.readouterr().err
+    assert "unknown split 'reacher-q'; did you mean reacher-" in capsys.readouterr().err
+
+
+def test_a_split_name_is_taken_in_either_case(tmp_path, capsys):
+    argv = ["eval", "--algo", "zero-action", "--split", "Reacher-e", "--pool", "test:e", "--trials", "1"]
+    assert main([*argv, "--robots", "1", "--json"]) == 0
+    (result,) = json.loads(capsys.readouterr().out)["results"]
+    assert (result["split"], result["pool"]) == ("reacher-E", "test:E")
+    assert main(["splits", "show", "HOPPER"]) == 0 and '"name": "hopper"' in capsys.readouterr().out
+    argv = ["sweep", "--algos", "zero-action", "--splits", "reacher-e", "--seeds", "0", "--out", str(tmp_path)]
+    assert main([*argv, "--boards", str(tmp_path / "boards")]) == 0  # smoke: 1 trial x 2 robots
+    assert (tmp_path / "zero-action-reacher-E-seed0" / "evaluation.json").is_file()  # named as the split is
 
 
 def test_output_into_a_closed_pipe_ends_quietly():

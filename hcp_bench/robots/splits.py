@@ -234,6 +234,14 @@ def list_splits(directory: Path = SPLITS_DIR) -> list[str]:
     return sorted(path.stem for path in directory.glob("*.json"))
 
 
+def split_named(name: str, directory: Path = SPLITS_DIR) -> str:
+    """`name` as its manifest spells it: a split name takes its type in either case
+    (`reacher-e` is `reacher-E`), as type and pool names do. A name no split has comes back
+    as it was, for `load_split` to refuse with the closest names."""
+    by_folded = {known.casefold(): known for known in list_splits(directory)}
+    return by_folded.get(name.casefold(), name)
+
+
 def split_sha256(name: str, directory: Path = SPLITS_DIR) -> str:
     """Hash of a split's manifest file, for provenance."""
     return hashlib.sha256(_manifest_path(name, directory).read_bytes()).hexdigest()

@@ -1,7 +1,7 @@
 import pytest
 
 from hcp_bench.robots.bank import recorded_sha256
-from hcp_bench.robots.splits import build_splits, list_splits, load_split
+from hcp_bench.robots.splits import build_splits, list_splits, load_split, split_named
 
 PAPER_SETTINGS = {
     "reacher-H": "H",
@@ -53,6 +53,12 @@ def test_unknown_split_and_pool_errors():
         load_split("reacher-X")
     with pytest.raises(ValueError, match="no pool 'test:Q'"):
         load_split("reacher-E").robots("test:Q")
+
+
+def test_a_split_name_takes_its_type_in_either_case():
+    assert split_named("reacher-e") == "reacher-E" and split_named("PEG-RANDOM-h") == "peg-random-H"
+    assert split_named("Damping-Stress") == "damping-stress"
+    assert split_named("reacher-Q") == "reacher-Q"  # for load_split to refuse with the closest names
 
 
 def test_a_pool_name_takes_its_type_in_either_case_and_a_wrong_one_is_shown_the_closest():

@@ -69,39 +69,19 @@ def _runs(runs: Path, split: str | None = None):
         yield directory, info, label
 
 
-PLOT_NEEDS = frozenset({"algorithm", "split", "seed", "budget"})
+PLOT_NEEDS = frozenset({"algorithm", "split", "task", "preset", "seed", "budget"})
 """What the plots read from each `run.json` (a file without one is broken: one line)."""
 
 
-class Arm(NamedTuple):
-    """What one line (or bar) stands for: what a leaderboard row is keyed by, but the pool."""
-
-    algorithm: str | None
-    task: str | None
-    preset: str | None
-    episodes: int | None
-    steps: int | None
-    config: str
-    version: str | None
-    split_sha256: str | None
-    bank_sha256: str | None
+Arm = tuple[tuple[str, object], ...]
+"""What one line (or bar) stands for, hashable: the (column, value) pairs a leaderboard row is
+keyed by, but the pool and its protocol (`run_key_fields`)."""
 
 
 def _arm(info: dict) -> Arm:
-    from hcp_bench.leaderboard.build import config_sha256
+    from hcp_bench.leaderboard.build import run_key_fields
 
-    budget = info.get("budget") or {}
-    return Arm(
-        info.get("algorithm"),
-        info.get("task"),
-        info.get("preset"),
-        budget.get("episodes"),
-        budget.get("steps"),
-        config_sha256(info.get("config", {})),
-        info.get("distribution_version"),
-        info.get("split_sha256"),
-        info.get("bank_sha256"),
-    )
+    return tuple(run_key_fields(info).items())
 
 
 def _labels(arms: list[Arm]) -> dict[Arm, str]:
@@ -109,24 +89,30 @@ def _labels(arms: list[Arm]) -> dict[Arm, str]:
     (the task; the preset and budget; the version; the robots' hashes; the config's hash)."""
     labels = {}
     for arm in set(arms):
-        siblings = {other for other in arms if other.algorithm == arm.algorithm}
+        fields = dict(arm)
+        siblings = [dict(other) for other in set(arms) if dict(other)["algorithm"] == fields["algorithm"]]
 
-        def differ(*fields: str, siblings=siblings) -> bool:
-            return len({tuple(getattr(other, field) for field in fields) for other in siblings}) > 1
+        def differ(*columns: str, siblings=siblings) -> bool:
+            return len({tuple(other[column] for column in columns) for other in siblings}) > 1
 
         parts = []
         if differ("task"):
-            parts.append(str(arm.task))
-        if differ("preset", "episodes", "steps"):
-            budget = f"{arm.episodes} episodes" if arm.episodes is not None else f"{arm.steps} steps"
-            parts.append(f"{arm.preset}, {budget}")
-        if differ("version"):
-            parts.append(f"version {arm.version}")
+            parts.append(str(fields["task"]))
+        if differ("preset", "budget_episodes", "budget_steps"):
+            episodes, steps = fields["budget_episodes"], fields["budget_steps"]
+            parts.append(
+                f"{fields['preset']}, " + (f"{episodes} episodes" if episodes is not None else f"{steps} steps")
+            )
+        if differ("distribution_version"):
+            parts.append(f"version {fields['distribution_version']}")
         if differ("split_sha256", "bank_sha256"):
-            parts.append(f"robots {str(arm.split_sha256)[:7]}/{str(arm.bank_sha256)[:7]}")
-        if len({other._replace(config="") for other in siblings}) < len(siblings):  # alike but for the config
-            parts.append(f"config {arm.config[:7]}")
-        labels[arm] = f"{arm.algorithm} ({', '.join(parts)})" if parts else str(arm.algorithm)
+            parts.append(f"robots {str(fields['split_sha256'])[:7]}/{str(fields['bank_sha256'])[:7]}")
+        but_config = {
+            tuple(value for column, value in other.items() if column != "config_sha256") for other in siblings
+        }
+        if len(but_config) < len(siblings):  # two alike but for the config
+            parts.append(f"config {fields['config_sha256'][:7]}")
+        labels[arm] = f"{fields['algorithm']} ({', '.join(parts)})" if parts else str(fields["algorithm"])
     return labels
 
 

@@ -88,7 +88,7 @@ def test_a_broken_run_json_is_named_in_one_line(tmp_path, capsys):
     assert (
         main(["plot", "curves", "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(tmp_path / "x.png")]) == 2
     )
-    assert "some-run/run.json lacks ['budget', 'seed']" in capsys.readouterr().err
+    assert "some-run/run.json lacks ['budget', 'preset', 'seed', 'task']" in capsys.readouterr().err
 
 
 def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):

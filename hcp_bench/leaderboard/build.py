@@ -192,19 +192,24 @@ def leaderboard_rows(runs: Path) -> list[dict[str, Any]]:
 
 def key_fields(run: dict[str, Any], result: dict[str, Any]) -> dict[str, Any]:
     """The task and `KEY` columns of the row that `result` (one pool of `run`'s evaluation) counts in."""
+    fields = run_key_fields(run)
+    fields.update(pool=result["pool"], trials=len(result["trials"]), robots=len(result["trials"][0]["robots"]))
+    return {column: fields[column] for column in ("task", *KEY)}
+
+
+def run_key_fields(run: dict[str, Any]) -> dict[str, Any]:
+    """The task and `KEY` columns that every pool of `run` shares (all but the pool and its
+    protocol): what a plot's line stands for."""
     budget = run.get("budget", {})
     return {
         "task": run["task"],
         "split": run["split"],
-        "pool": result["pool"],
         "algorithm": run["algorithm"],
         "distribution_version": run.get("distribution_version"),
         "preset": run["preset"],
         "budget_episodes": budget.get("episodes"),
         "budget_steps": budget.get("steps"),
         "config_sha256": config_sha256(run.get("config", {})),
-        "trials": len(result["trials"]),
-        "robots": len(result["trials"][0]["robots"]),
         "split_sha256": run.get("split_sha256"),
         "bank_sha256": run.get("bank_sha256"),
     }

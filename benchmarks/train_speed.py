@@ -7,13 +7,14 @@ best, so both see the same machine load (this machine's speed changes by a third
 minute to the next).
 
 - `step`: one DDPG+HER gradient step at the paper's sizes (batch 128, 128-256-256 SELU, the
-  HCP-E input of 68 numbers): `hcp-e` against SB3's DDPG with the same layer sizes,
+  HCP-E input with the achieved goal, 68 numbers, as SB3's input of the env's every key has
+  it; `achieved_goal_input`): `hcp-e` against SB3's DDPG with the same layer sizes,
   activation and batch (its critic takes the action at the input, which costs 0.3 % more
   multiply-adds). The floor is the step's multiply-adds at the matrix rate measured here on
   the step's largest layer shape, 128 x 256 x 256.
 - `episode`: one training episode on the nominal type-I reacher, 200 env steps with the
   actor acting plus 100 gradient steps: `hcp-e` against SB3 DDPG with its `HerReplayBuffer`
-  (4 goals per transition, `future`), the same networks and batch.
+  (4 goals per transition, `future`), the same networks, input (68 numbers) and batch.
   Then the same with `overlap` (the next episode played in a second process while the
   learner steps), timed over `--overlap-episodes` episodes of one `train` call, the first of
   which cannot overlap and which pays for starting the process. A run's `train` calls are
@@ -98,7 +99,7 @@ def matrix_rate(seconds: float = 1.0) -> float:
 # -- one gradient step ----------------------------------------------------------------------
 def ours_gradient_step(steps: int = 200) -> float:
     hcp_e = get_algorithm("hcp-e")
-    config = dataclasses.replace(hcp_e.preset("paper"), gradient_steps=0)
+    config = dataclasses.replace(hcp_e.preset("paper"), gradient_steps=0, achieved_goal_input=True)
     algorithm = hcp_e(config, reacher, seed=0)
     algorithm.train(Budget(episodes=2))  # fills the replay
     for _ in range(20):
@@ -151,7 +152,7 @@ def sb3_gradient_step(steps: int = 200) -> float:
 # -- one training episode -------------------------------------------------------------------
 def ours_episode(episodes: int = 3, overlap: bool = False) -> float:
     hcp_e = get_algorithm("hcp-e")
-    config = dataclasses.replace(hcp_e.preset("paper"), warmup_episodes=1, overlap=overlap)
+    config = dataclasses.replace(hcp_e.preset("paper"), warmup_episodes=1, overlap=overlap, achieved_goal_input=True)
     algorithm = hcp_e(config, reacher, seed=0)
     algorithm.train(Budget(episodes=2))
     started = time.perf_counter()

@@ -67,6 +67,23 @@ def _factory(index=0):
     return HardwareObservation(gymnasium.make("hcp_bench/Reacher-v0", robot=nominal_spec("I")), "kinematic")
 
 
+@pytest.mark.parametrize("with_achieved", [False, True], ids=["as-the-authors", "achieved-goal-input"])
+def test_the_policy_sees_the_poi_position_only_when_the_config_says(with_achieved):
+    """The authors' networks see the joint state and the goal (CODE `get_obs`): the POI's
+    position follows from the robot's kinematics, and would tell a policy without hardware
+    input part of what HCP-E adds."""
+    import dataclasses
+
+    hcp_e = get_algorithm("hcp-e")
+    assert hcp_e.preset("paper").achieved_goal_input is False and hcp_e.preset("cpu").achieved_goal_input is False
+    config = dataclasses.replace(hcp_e.preset("smoke"), achieved_goal_input=with_achieved)
+    algorithm = hcp_e(config, _factory, seed=0)
+    assert algorithm.actor.net[0].in_features == 14 + 3 * (1 + with_achieved) + 48
+    observation, _ = algorithm.env.reset(seed=0)
+    moved = dict(observation, achieved_goal=observation["achieved_goal"] + 0.3)
+    assert np.array_equal(algorithm.act(observation), algorithm.act(moved)) != with_achieved
+
+
 def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
     hcp_e = get_algorithm("hcp-e")
     config = hcp_e.preset("smoke")
@@ -104,8 +121,8 @@ def test_the_variants_are_one_implementation_configured():
 
 @pytest.mark.parametrize(
     "name, changes",
-    [("hcp-e", {}), ("hcp-e", {"action_l2": 0.5}), ("hcp-i", {})],
-    ids=["hcp-e", "action-penalty", "hcp-i-vectors"],
+    [("hcp-e", {}), ("hcp-e", {"action_l2": 0.5}), ("hcp-i", {}), ("hcp-e", {"achieved_goal_input": True})],
+    ids=["hcp-e", "action-penalty", "hcp-i-vectors", "achieved-goal-input"],
 )
 def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, changes):
     """Passes written out without autograd, Adam's fused kernel called directly and one
@@ -136,8 +153,10 @@ def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, c
         algorithm.rng.bit_generator.state = state  # the step under test draws the same batch
         algorithm._gradient_step()
         hardware = batch["hardware"] if vectors is None else vectors(batch["hardware"].squeeze(-1))
-        inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], hardware], dim=-1)
-        next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], hardware.detach()], dim=-1)
+        with_achieved = changes.get("achieved_goal_input", False)  # the authors' input: joint state, goal, hardware
+        achieved, next_achieved = ([batch["achieved"]], [batch["next_achieved"]]) if with_achieved else ([], [])
+        inputs = torch.cat([batch["state"], *achieved, batch["goal"], hardware], dim=-1)
+        next_inputs = torch.cat([batch["next_state"], *next_achieved, batch["goal"], hardware.detach()], dim=-1)
         with torch.no_grad():
             target = batch["reward"] + config.gamma * (1 - batch["done"]) * critic_target(
                 next_inputs, actor_target(next_inputs)
@@ -215,7 +234,7 @@ def test_overlapped_episodes_are_played_with_the_weights_from_one_episode_back(m
     for state, (episode, _, _) in zip(sent, episodes):
         player._load_acting_state(state)
         hardware = np.broadcast_to(episode.hardware, (len(episode.state), len(episode.hardware)))
-        inputs = np.concatenate([episode.state, episode.achieved, episode.goal, hardware], axis=1)
+        inputs = np.concatenate([episode.state, episode.goal, hardware], axis=1)  # the authors' input
         with torch.no_grad():
             chosen = player.actor(torch.as_tensor(inputs)).numpy()
         np.testing.assert_allclose(episode.action, np.clip(chosen, -1, 1), atol=1e-6)

@@ -7,7 +7,8 @@ episode the authors' HER way (`hcp_baselines.common.her`), then (after the warm-
 authors' code does; from the first episode with `learn_during_warmup`) take `gradient_steps` steps:
 critic to r + gamma (1 - done) Q'(s', mu'(s')) with success as terminal, actor to maximise
 Q(s, mu(s)), targets updated softly with `tau`. The policy's input is the observation's joint
-state, achieved and desired goal, and the robot's `hardware` vector when the variant has one.
+state and desired goal, and the robot's `hardware` vector when the variant has one, as the
+authors' (the achieved goal, the POI's position, only with `achieved_goal_input`).
 
 `paper` is Table 3 exactly, with the authors' code for what the table leaves out. `cpu`
 differs in one thing, `learn_during_warmup` (`CPU_CHANGES`): every figure of
@@ -56,6 +57,13 @@ class DdpgHerConfig:
     `HCP-E/ddpg.py`) starts them after the warm-up; `cpu` takes them from the first episode,
     as every figure in docs/algorithms.md was measured."""
     hidden: tuple[int, ...] = (128, 256, 256)
+    achieved_goal_input: bool = False
+    """Give the networks the achieved goal (the POI's position) too. The authors' networks see
+    the joint state and the goal only (CODE `HCP-E/env_base.py`, `get_obs`; SEED C.1: "only
+    joint angles and joint velocities as the state"). The POI's position follows from the
+    robot's kinematics, so with it a policy without hardware input is told part of what HCP-E
+    adds: `ddpg-her` then transfers as well as `hcp-e` (docs/algorithms.md). Every DDPG+HER
+    figure measured before 2026-12-17 evening had it on."""
     action_l2: float = 0.0
     """Penalty on the actor's squared output (OpenAI's HER uses 1.0; the reference none)."""
     torch_threads: int = 1
@@ -126,7 +134,7 @@ class DdpgHer(Algorithm):
         self.action_dim = self.env.action_space.shape[0]
         self.episode_steps = getattr(self.env.spec, "max_episode_steps", None) or EPISODE_STEPS
         """Steps per training episode: a `--steps` budget is rounded up to whole episodes."""
-        inputs = self.state_dim + 6 + self.hardware_dim
+        inputs = self.state_dim + 3 * (1 + config.achieved_goal_input) + self.hardware_dim
         self.actor = Actor(inputs, self.action_dim, config.hidden).to(device)
         self.critic = Critic(inputs, self.action_dim, config.hidden).to(device)
         self.actor_target = Actor(inputs, self.action_dim, config.hidden).to(device)
@@ -167,7 +175,8 @@ class DdpgHer(Algorithm):
 
     # -- acting -----------------------------------------------------------------------------
     def _inputs(self, state, achieved, goal, hardware) -> np.ndarray:
-        parts = [state, achieved, goal] + ([hardware] if self.hardware_dim else [])
+        parts = [state, *([achieved] if self.config.achieved_goal_input else []), goal]
+        parts += [hardware] if self.hardware_dim else []
         return np.concatenate([np.asarray(part, dtype=np.float32).reshape(-1) for part in parts])
 
     def _policy(self, inputs: np.ndarray) -> np.ndarray:
@@ -276,6 +285,10 @@ class DdpgHer(Algorithm):
         sample = self.buffer.sample(self.rng, self.config.batch_size)
         return {name: torch.as_tensor(values, device=self.device) for name, values in sample.items()}
 
+    def _batch_inputs(self, batch: dict[str, torch.Tensor], state: str, achieved: str, hardware: torch.Tensor):
+        """The networks' input columns of a batch, as `_inputs` has them for one row."""
+        return [batch[state], *([batch[achieved]] if self.config.achieved_goal_input else []), batch["goal"], hardware]
+
     def _gradient_step(self, train_networks: bool = True) -> tuple[float, float]:
         """One critic and one actor step on a replay batch; with `train_networks` False only
         learned hardware vectors move (HCP-I's adaptation with the networks frozen). The passes
@@ -286,8 +299,8 @@ class DdpgHer(Algorithm):
         hardware = self._hardware_input(batch["hardware"])
         layers, gamma = self._layers, self.config.gamma
         with torch.no_grad():
-            inputs = torch.cat([batch["state"], batch["achieved"], batch["goal"], hardware], dim=-1)
-            next_inputs = torch.cat([batch["next_state"], batch["next_achieved"], batch["goal"], hardware], dim=-1)
+            inputs = torch.cat(self._batch_inputs(batch, "state", "achieved", hardware), dim=-1)
+            next_inputs = torch.cat(self._batch_inputs(batch, "next_state", "next_achieved", hardware), dim=-1)
             next_action = update.actor_forward(layers.actor_target, next_inputs).output
             next_q = update.critic_forward(layers.critic_target, next_inputs, next_action).output
             target = torch.addcmul(batch["reward"], 1.0 - batch["done"], next_q, value=gamma)

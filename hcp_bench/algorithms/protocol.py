@@ -105,6 +105,20 @@ def construct(cls: type[Algorithm], config: Any, env_factory: EnvFactory, *, see
         raise AlgorithmError(f"{cls.name}: building it failed ({type(error).__name__}: {error})") from error
 
 
+def recorded_config(algorithm_class: type[Algorithm], recorded: Mapping[str, Any], where: str | Path) -> Any:
+    """The config that a checkpoint or a `run.json` (`where`) recorded for `algorithm_class`:
+    each field added since, at the value its config class's `FIELDS_ADDED` names for records
+    without it (else its default), and JSON's lists read back as tuples. A ValueError naming
+    `where` for a field this version does not have."""
+    config_class = algorithm_class.Config
+    added = {name: value for name, value in getattr(config_class, "FIELDS_ADDED", {}).items() if name not in recorded}
+    values = {name: tuple(value) if isinstance(value, list) else value for name, value in recorded.items()}
+    try:
+        return config_class(**added, **values)
+    except TypeError as error:  # a field this version of the algorithm does not have, or lacks
+        raise ValueError(f"{where}: its config does not fit {algorithm_class.name}'s ({error})") from error
+
+
 @dataclass(frozen=True, kw_only=True)
 class NoConfig:
     """The config of an algorithm that has nothing to configure."""
@@ -132,6 +146,9 @@ class Algorithm(ABC):
     and reset seeds whatever it did before (a fresh agent per `agent(env)`), so that a pool's
     test result can be reused by every split that tests the same robots."""
     Config: ClassVar[type] = NoConfig
+    """Its config dataclass. A field added to it in a later version may name, in the class's
+    `FIELDS_ADDED` (a dict), the value that keeps a config recorded before the field existed
+    as it ran (`recorded_config`); a field it does not name takes its default."""
     presets: ClassVar[Mapping[str, Any]] = {}
     """Named configs: `paper` (the reference's settings), `cpu` (for two cores), `smoke` (seconds)."""
 
@@ -190,16 +207,14 @@ class Algorithm(ABC):
         from hcp_bench.algorithms.checkpoint import read_checkpoint
 
         checkpoint = read_checkpoint(path, cls.name)
-        try:
-            config = cls.Config(**checkpoint["config"])
-        except TypeError as error:  # a field this version of the algorithm does not have, or lacks
-            raise ValueError(f"{path}: its config does not fit {cls.name}'s ({error})") from error
+        config = recorded_config(cls, checkpoint["config"], path)
         algorithm = construct(cls, config, env_factory, seed=checkpoint["seed"], device=device)
         try:
             algorithm.load_state_dict(checkpoint["state"])
         except (KeyError, RuntimeError) as error:  # a state without a part, or of other shapes
             if isinstance(error, RuntimeError) and not str(error).startswith("Error(s) in loading state_dict"):
                 raise  # out of memory, a device error: not the file's fault
-            first = str(error).strip().splitlines()[0] if str(error).strip() else ""
-            raise ValueError(f"{path}: its state does not fit {cls.name} ({type(error).__name__}: {first})") from error
+            lines = [line.strip() for line in str(error).strip().splitlines() if line.strip()]
+            why = " ".join(lines[:2])  # torch's heading, and its first mismatch
+            raise ValueError(f"{path}: its state does not fit {cls.name} ({type(error).__name__}: {why})") from error
         return algorithm

@@ -40,7 +40,7 @@ import numpy as np
 
 from hcp_bench.algorithms import Algorithm, Budget, Progress, UnsupportedEnv, construct, get_algorithm
 from hcp_bench.algorithms.config import with_overrides
-from hcp_bench.algorithms.protocol import EnvFactory
+from hcp_bench.algorithms.protocol import EnvFactory, recorded_config
 from hcp_bench.envs.tasks import UNCHECKED, get_task
 from hcp_bench.files import BrokenFile, atomic_path, read_json, remove_stale_temporaries
 from hcp_bench.robots.splits import load_split, split_sha256
@@ -342,7 +342,8 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     else:
         factory = training_env_factory(plan.algorithm_class, plan.request.split, plan.task)
         device = resolve_device(plan.request.device)
-        algorithm = construct(plan.algorithm_class, plan.config, factory, seed=plan.request.seed, device=device)
+        config = _run_config(plan.algorithm_class, info, directory) or plan.config  # as it was made, not as today
+        algorithm = construct(plan.algorithm_class, config, factory, seed=plan.request.seed, device=device)
     counts = _counts(algorithm) or recorded_count(directory)
     rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
     if plan.algorithm_class.learns and not (directory / "checkpoint.pt").exists():
@@ -834,8 +835,17 @@ def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, di
     if not checkpoint.is_file():
         if algorithm_class.learns:
             raise FileNotFoundError(f"{directory} has no checkpoint.pt yet (the run stopped before its first row)")
-        return construct(algorithm_class, algorithm_class.preset(info["preset"]), factory, seed=int(info["seed"])), info
+        config = _run_config(algorithm_class, info, directory) or algorithm_class.preset(info["preset"])
+        return construct(algorithm_class, config, factory, seed=int(info["seed"])), info
     return algorithm_class.load(checkpoint, factory, device=device), info
+
+
+def _run_config(algorithm_class, info: dict[str, Any], directory: str | Path):
+    """The config the run's `run.json` records (None for one that records none): a run goes on,
+    or is tested, with the config it was made with, whatever its preset is today."""
+    if "config" not in info:
+        return None
+    return recorded_config(algorithm_class, info["config"], Path(directory) / "run.json")
 
 
 def check_same_robots(info: dict[str, Any], directory: str | Path) -> None:

@@ -506,14 +506,21 @@ def short_ddpg_run(tmp_path_factory):
     return out / "ddpg-her-reacher-E-seed0"
 
 
+def _narrower_first_layer(payload):
+    import torch
+
+    payload["state"]["actor"]["net.0.weight"] = torch.zeros(128, 5)
+
+
 @pytest.mark.parametrize(
     "change, message",
     [
         (lambda p: p["config"].update(bogus=1), "its config does not fit ddpg-her's"),
         (lambda p: p["state"].pop("actor"), "its state does not fit ddpg-her (KeyError"),
         (lambda p: p.pop("state"), "is not an hcp-bench checkpoint: it lacks ['state']"),
+        (_narrower_first_layer, "for Actor: size mismatch for net.0.weight"),  # torch's why, not its heading only
     ],
-    ids=["config-of-another-version", "state-without-a-network", "no-state"],
+    ids=["config-of-another-version", "state-without-a-network", "no-state", "state-of-other-shapes"],
 )
 def test_a_checkpoint_that_reads_but_does_not_fit_is_one_line(short_ddpg_run, change, message, tmp_path, capsys):
     """Before, a traceback from deep in `Config(**...)` or `load_state_dict`."""
@@ -530,6 +537,52 @@ def test_a_checkpoint_that_reads_but_does_not_fit_is_one_line(short_ddpg_run, ch
     assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "1"]) == 2
     error = capsys.readouterr().err
     assert f"{directory / 'checkpoint.pt'}" in error and message in error and len(error.strip().splitlines()) == 1
+
+
+def test_a_run_from_before_a_config_field_goes_on_as_it_ran(tmp_path, capsys):
+    """A run made before `achieved_goal_input` existed had the achieved goal in its input: its
+    checkpoint and `run.json` lack the field, and it is read back with the field on
+    (`FIELDS_ADDED`). Before, the field's new default built narrower networks than the
+    checkpoint's, and the run could be neither tested nor resumed."""
+    import torch
+
+    from hcp_bench.runner.train import load_run
+
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]
+    assert main([*argv, "--set", "achieved_goal_input=true"]) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    payload = torch.load(directory / "checkpoint.pt", weights_only=True)
+    del payload["config"]["achieved_goal_input"]  # as a checkpoint of before 183f3ca
+    torch.save(payload, directory / "checkpoint.pt")
+    info = json.loads((directory / "run.json").read_text())
+    del info["config"]["achieved_goal_input"]
+    info["overrides"] = []
+    (directory / "run.json").write_text(json.dumps(info))
+    algorithm, _ = load_run(directory)
+    assert algorithm.config.achieved_goal_input is True and algorithm.actor.net[0].in_features == 14 + 6
+    capsys.readouterr()
+    assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "1"]) == 0
+
+
+def test_a_run_resumed_before_its_first_checkpoint_keeps_the_config_it_was_made_with(
+    short_ddpg_run, tmp_path, monkeypatch
+):
+    """Its preset may have changed since (a new version): the run goes on with the config its
+    `run.json` records, the one its leaderboard row names; before, with today's preset."""
+    import dataclasses
+    import shutil
+
+    from hcp_bench.runner.train import reopen
+
+    directory = tmp_path / "run"
+    shutil.copytree(short_ddpg_run, directory)
+    for made in ("checkpoint.pt", "progress.csv", "evaluation.json"):
+        (directory / made).unlink()
+    shutil.rmtree(directory / "tested", ignore_errors=True)
+    ddpg = get_algorithm("ddpg-her")
+    recorded = json.loads((directory / "run.json").read_text())["config"]["gradient_steps"]
+    monkeypatch.setitem(ddpg.presets, "smoke", dataclasses.replace(ddpg.preset("smoke"), gradient_steps=recorded + 2))
+    assert reopen(directory).algorithm.config.gradient_steps == recorded
 
 
 @pytest.mark.parametrize(

@@ -12,8 +12,9 @@ authors' (the achieved goal, the POI's position, only with `achieved_goal_input`
 
 `paper` is Table 3 exactly, with the authors' code for what the table leaves out. `cpu`
 differs in one thing, `learn_during_warmup` (`CPU_CHANGES`): every figure of
-docs/algorithms.md was measured that way (the paper's other settings reach 80 % of the
-calibration goals within 3,000 episodes on seeds 0 and 1), before a review found that the
+docs/algorithms.md was measured that way (the paper's other settings, with the POI's position
+in the input, reached 80 % of the calibration goals within 3,000 episodes on seeds 0 and 1),
+before a review found that the
 authors start the gradient steps after the warm-up. `smoke` is a seconds-long run for tests.
 """
 
@@ -21,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import numpy as np
@@ -72,6 +73,10 @@ class DdpgHerConfig:
     """Play the next episode in a second process while the learner takes this one's gradient
     steps (`hcp_baselines.ddpg_her.collector`): both cores busy, the explorer's weights one
     episode's gradient steps behind. Off in `paper` (the reference's loop is sequential)."""
+
+    FIELDS_ADDED: ClassVar[dict[str, Any]] = {"achieved_goal_input": True}
+    """What a config recorded before each of these fields existed ran with (`recorded_config`):
+    until 183f3ca the achieved goal was in the networks' input."""
 
     def __post_init__(self) -> None:
         check_fields(

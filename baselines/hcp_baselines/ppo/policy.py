@@ -1,8 +1,10 @@
 """PPO's networks (reference section 4): policy and value MLPs of 128-128 SELU, a Gaussian
 policy with a state-independent log-std that starts at 0.
 
-Initialised as OpenAI Baselines' PPO2, which the authors' code built on: orthogonal weights
-with gain sqrt(2) in the hidden layers, 0.01 for the policy's mean and 1 for the value.
+Initialised as OpenAI Baselines' PPO2: orthogonal weights with gain sqrt(2) in the hidden
+layers, 0.01 for the policy's mean and 1 for the value. The authors' code (`HCP-I/policy.py`)
+draws them Xavier-normal, the policy's mean times 0.01, with zero biases: a difference listed
+in docs/algorithms.md, kept because every PPO figure there was measured with this one.
 """
 
 from __future__ import annotations

@@ -336,7 +336,7 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     if (directory / "evaluation.json").exists():
         raise FileExistsError(f"{directory} has finished (its evaluation.json is written); nothing to resume")
     for kept in sorted((directory / TESTED).glob("*.json")):  # a broken one would stop the final test
-        read_json(kept, TESTED_KEYS)
+        read_tested(kept)
     if (directory / "checkpoint.pt").exists() or not plan.algorithm_class.learns:
         algorithm, _ = load_run(directory, device=plan.request.device)
     else:
@@ -345,7 +345,8 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
         config = _run_config(plan.algorithm_class, info, directory) or plan.config  # as it was made, not as today
         algorithm = construct(plan.algorithm_class, config, factory, seed=plan.request.seed, device=device)
     counts = _counts(algorithm) or recorded_count(directory)
-    rows = [row for row in read_progress(directory) if all(int(row[k]) <= v for k, v in counts.items())]
+    fields = plan.request.sizes.progress_fields()
+    rows = [row for row in read_progress(directory, fields) if all(int(row[k]) <= v for k, v in counts.items())]
     if plan.algorithm_class.learns and not (directory / "checkpoint.pt").exists():
         rows = []  # killed before its first checkpoint: it starts again, and so does its curve
     return Reopened(algorithm, plan, directory, rows)
@@ -372,9 +373,14 @@ def recorded_count(directory: Path) -> dict[str, int]:
     if not path.is_file() or not (directory / "checkpoint.pt").is_file():
         return {}
     record = read_json(path)
+    if not isinstance(record, dict):
+        raise BrokenFile(f"{path} is not a count hcp-bench wrote (not a JSON object)")
     if record.get("checkpoint_sha256") != file_sha256(directory / "checkpoint.pt"):
         return {}
-    return {unit: int(record[unit]) for unit in ("episodes", "steps") if unit in record}
+    try:
+        return {unit: int(record[unit]) for unit in ("episodes", "steps") if unit in record}
+    except (TypeError, ValueError) as error:
+        raise BrokenFile(f"{path} is not a count hcp-bench wrote ({error})") from None
 
 
 def file_sha256(path: Path) -> str:
@@ -635,15 +641,27 @@ def stored_result(algorithm: Algorithm, request: RunRequest, task: str, pool: st
 
     own = _own_result_path(directory, pool)
     if own is not None and own.is_file():
-        before = read_json(own, TESTED_KEYS)
+        before, result = read_tested(own)
         if before["policy"] == _tested_policy(algorithm, request):
-            return PoolResult.from_dict(before["result"]), before["reused"], own
+            return result, before["reused"], own
     key = _reuse_key(algorithm, request, task, pool)
     store = Path(request.out) / REUSED_RESULTS / f"{key}.json" if key else None
     if store is not None and store.is_file():
         result = dataclasses.replace(PoolResult.from_dict(json.loads(store.read_text())), split=request.split)
         return result, True, store
     return None
+
+
+def read_tested(path: Path) -> tuple[dict[str, Any], Any]:
+    """A `tested/POOL.json` and the PoolResult it holds; a BrokenFile naming it for one that is
+    not what the final test writes."""
+    from hcp_bench.runner.evaluation import PoolResult
+
+    kept = read_json(path, TESTED_KEYS)
+    try:
+        return kept, PoolResult.from_dict(kept["result"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise BrokenFile(f"{path} is not a pool result hcp-bench wrote ({type(error).__name__}: {error})") from None
 
 
 def _own_result_path(directory, pool: str) -> Path | None:
@@ -751,6 +769,9 @@ def info_of(directory: Path) -> dict[str, Any]:
         for key, kind in RUN_TYPES.items()
         if key in info and not isinstance(info[key], kind)
     ]
+    wrong += _protocol_problems(info.get("protocol", {}))
+    if not all(isinstance(assignment, str) for assignment in info.get("overrides", [])):
+        wrong.append(f"overrides {info['overrides']!r} are not FIELD=VALUE texts")
     if wrong:
         raise BrokenFile(f"{path} is not a run hcp-bench wrote: {'; '.join(wrong)}")
     try:
@@ -776,6 +797,26 @@ RUN_TYPES = {
 """The type of each field of `run.json` that a run is read back by."""
 
 
+def _protocol_problems(protocol: Any) -> list[str]:
+    """What is wrong with a `run.json`'s `protocol` (a field `Protocol` lacks or needs, a count
+    that is not an integer, zero-shot pools that are not a list of names)."""
+    if not isinstance(protocol, dict):
+        return []  # RUN_TYPES says so
+    fields = {field.name: field for field in dataclasses.fields(Protocol)}
+    problems = [f"protocol has no field {name!r}" for name in protocol if name not in fields]
+    needed = [name for name, field in fields.items() if field.default is dataclasses.MISSING]
+    problems += [f"protocol lacks {name!r}" for name in needed if name not in protocol]
+    problems += [
+        f"protocol {name} {protocol[name]!r} is not int"
+        for name in needed
+        if name in protocol and (not isinstance(protocol[name], int) or isinstance(protocol[name], bool))
+    ]
+    pools = protocol.get("zero_shot_pools", [])
+    if not isinstance(pools, list) or not all(isinstance(pool, str) for pool in pools):
+        problems.append(f"protocol zero_shot_pools {pools!r} is not a list of pool names")
+    return problems
+
+
 def _request_of(info: dict[str, Any], directory: Path) -> RunRequest:
     """The request a run directory was made by (its `run.json`)."""
     budget = info["budget"]
@@ -793,19 +834,26 @@ def _request_of(info: dict[str, Any], directory: Path) -> RunRequest:
     )
 
 
-def read_progress(directory: Path) -> list[dict[str, str]]:
+def read_progress(directory: Path, fields: Sequence[str] | None = None) -> list[dict[str, str]]:
     """The rows of the run's `progress.csv`; a BrokenFile naming the file and line of one that
-    is not a row it wrote."""
+    is not a row it wrote, or, given the run's `fields`, a file with a column the run does not
+    write (one it lacks, from an earlier version, is written back blank)."""
     path = Path(directory) / "progress.csv"
     if not path.exists():
         return []
     try:
         with path.open(newline="") as stream:
-            rows = list(csv.DictReader(stream))
+            reader = csv.DictReader(stream)
+            rows, header = list(reader), reader.fieldnames or []
     except (ValueError, csv.Error) as error:  # not text (UnicodeDecodeError), not CSV
         raise BrokenFile(f"{path} is not a CSV file ({type(error).__name__}: {error})") from error
+    unknown = [column for column in header if fields is not None and column not in fields]
+    if unknown:
+        raise BrokenFile(f"{path} has columns this run does not write: {unknown} (its columns: {list(fields)})")
     for line, row in enumerate(rows, start=2):
         try:  # a count may be blank: a plug-in that reports one unit only
+            if None in row:
+                raise ValueError(f"{len(header) + len(row[None])} fields under a header of {len(header)}")
             [int(row[unit]) for unit in ("episodes", "steps") if row[unit] != ""], float(row["wall_seconds"])
         except (KeyError, TypeError, ValueError) as error:
             problem = f"{type(error).__name__}: {error}"

@@ -596,13 +596,35 @@ def test_a_run_resumed_before_its_first_checkpoint_keeps_the_config_it_was_made_
     ids=["budget", "seed", "task-of-another-split", "split-gone"],
 )
 def test_a_run_json_with_wrong_fields_is_one_line(short_ddpg_run, change, message, tmp_path, capsys):
+    _check_refused_run_json(short_ddpg_run, lambda info: info.update(change), message, tmp_path, capsys)
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda info: info["protocol"].update(foo=1), "protocol has no field 'foo'"),
+        (lambda info: info["protocol"].update(val_robots="2"), "protocol val_robots '2' is not int"),
+        (lambda info: info["protocol"].pop("test_trials"), "protocol lacks 'test_trials'"),
+        (lambda info: info["protocol"].update(zero_shot_pools="test:E"), "zero_shot_pools 'test:E' is not a list"),
+        (lambda info: info.update(overrides=[1]), "overrides [1] are not FIELD=VALUE texts"),
+    ],
+    ids=["unknown-field", "count-as-text", "missing-field", "pools-as-text", "overrides-of-numbers"],
+)
+def test_a_run_json_with_a_wrong_protocol_or_overrides_is_one_line(short_ddpg_run, edit, message, tmp_path, capsys):
+    """Before, a TypeError or AttributeError traceback, or (pools as one text) its characters
+    read as pool names."""
+    _check_refused_run_json(short_ddpg_run, edit, message, tmp_path, capsys)
+
+
+def _check_refused_run_json(run, edit, message, tmp_path, capsys):
     import shutil
 
     directory = tmp_path / "run"
-    shutil.copytree(short_ddpg_run, directory)
+    shutil.copytree(run, directory)
     (directory / "evaluation.json").unlink()
     info = json.loads((directory / "run.json").read_text())
-    (directory / "run.json").write_text(json.dumps({**info, **change}))
+    edit(info)
+    (directory / "run.json").write_text(json.dumps(info))
     capsys.readouterr()
     for argv in (["run", "--resume", str(directory)], ["eval", "--run", str(directory), "--robots", "1"]):
         assert main(argv) == 2
@@ -620,9 +642,27 @@ def test_a_broken_file_of_an_interrupted_run_is_named_in_one_line_on_resume(tmp_
     assert main(["run", "--resume", str(directory)]) == 2
     assert "test-A.json is not readable JSON" in capsys.readouterr().err
     (directory / "tested" / "test-A.json").unlink()
-    (directory / "progress.csv").write_text("episodes,steps,wall_seconds,val_score,val_metric\ngarbage,1,2,3,x\n")
-    assert main(["run", "--resume", str(directory)]) == 2
-    assert "progress.csv line 2 is not a row hcp-bench wrote" in capsys.readouterr().err
+    header = "episodes,steps,wall_seconds,val_score,val_metric"
+    for progress, message in [
+        (f"{header}\ngarbage,1,2,3,x\n", "progress.csv line 2 is not a row hcp-bench wrote"),
+        (f"{header}\n1,200,2,0,success,7\n", "line 2 is not a row hcp-bench wrote (ValueError: 6 fields under a"),
+        (f"{header},extra\n1,200,2,0,success,7\n", "has columns this run does not write: ['extra']"),
+    ]:  # the last two: before, a traceback from the rewrite of progress.csv, after run.json had changed
+        (directory / "progress.csv").write_text(progress)
+        assert main(["run", "--resume", str(directory)]) == 2
+        error = capsys.readouterr().err
+        assert message in error and len(error.strip().splitlines()) == 1
+    (directory / "progress.csv").write_text(f"{header}\n1,200,2,0,success\n")
+    kept = json.loads((directory / "tested" / "test-B.json").read_text())
+    del kept["result"]["trials"]
+    (directory / "tested" / "test-B.json").write_text(json.dumps(kept))
+    assert main(["run", "--resume", str(directory)]) == 2  # before, a KeyError once the final test reached it
+    assert "test-B.json is not a pool result hcp-bench wrote (KeyError: 'trials')" in capsys.readouterr().err
+    (directory / "tested" / "test-B.json").unlink()
+    (directory / "checkpoint-count.json").write_text("[1]")
+    assert main(["run", "--resume", str(directory)]) == 2  # before, an AttributeError
+    assert "checkpoint-count.json is not a count hcp-bench wrote" in capsys.readouterr().err
+    assert "resumes" not in json.loads((directory / "run.json").read_text())  # nothing written
 
 
 @pytest.mark.parametrize(

@@ -130,7 +130,7 @@ goes on, and --quiet apply), so they must be left at their defaults (`args.unset
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget, get_algorithm
     from hcp_bench.runner import RunRequest, plan_run, run_training
-    from hcp_bench.runner.train import PROTOCOLS, CannotRun, continue_run, default_budget, reopen, split_task
+    from hcp_bench.runner.train import PROTOCOLS, CannotRun, RunBusy, continue_run, default_budget, reopen, split_task
 
     if args.resume is not None:
         given = [f"--{name.replace('_', '-')}" for name, unset in args.unset.items() if getattr(args, name) != unset]
@@ -141,7 +141,10 @@ def _run(args: argparse.Namespace) -> None:
                 reopened = reopen(args.resume, device=args.device)
             except FileExistsError as error:  # finished
                 raise UserError(str(error)) from error
-        continue_run(reopened, bar=_show_bar(args))  # what fails from here on is not the user's
+        try:
+            continue_run(reopened, bar=_show_bar(args))  # what fails from here on is not the user's
+        except RunBusy as error:  # another process runs it: checked before anything is written
+            raise UserError(str(error)) from error
         return
     if args.algo is None or args.split is None:
         raise UserError("give --algo and --split, or --resume DIR")

@@ -129,7 +129,7 @@ def check_existing_run(request: RunRequest) -> None:
 
 def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
     """Runs, resumes or skips `request`'s run; retried from its checkpoint on failure."""
-    from hcp_bench.runner.train import CannotRun, resume, run_training
+    from hcp_bench.runner.train import CannotRun, RunBusy, resume, run_training
 
     directory = request.directory
     log = _Log(directory / "sweep.log")
@@ -142,7 +142,7 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
             else:
                 run_training(request, report=log)
             return {"directory": str(directory), "status": "finished", "attempts": attempt + 1}
-        except CannotRun as error:  # the algorithm refuses the task: another try would too
+        except (CannotRun, RunBusy) as error:  # the algorithm refuses the task, or another process runs it
             log(f"cannot run: {error}")
             return {**failed_outcome(request, f"{type(error).__name__}: {error}"), "retry": False}
         except Exception as error:  # noqa: BLE001 - any failure is retried from the checkpoint, then reported

@@ -14,7 +14,8 @@ The run directory (`OUT/ALGO-SPLIT-seedN/`) holds:
 - `evaluation.json`: the final test on every test pool of the split (`test_trials` trials of
   `test_robots` robots, `hcp_bench.runner.evaluation`), written when training has finished.
 
-Every file is written atomically. `resume(directory)` continues from the checkpoint. Each row
+Every file is written atomically, by one process at a time (`holding_run`: a second one is
+refused). `resume(directory)` continues from the checkpoint. Each row
 is written before the checkpoint it describes, so a run killed between the two writes leaves
 a row ahead of the checkpoint; resume drops it and writes it again, and no row is lost. Resume
 tells how far the checkpoint is from the algorithm's own `episodes`/`steps` counters; for a
@@ -24,6 +25,7 @@ SHA-256 (a checkpoint newer than that record is the last row's).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import datetime
@@ -68,6 +70,30 @@ before presets had budgets, so that reference rows keep one leaderboard key acro
 
 class CannotRun(ValueError):
     """The algorithm cannot be built on the task's env (raised before anything is written)."""
+
+
+class RunBusy(FileExistsError):
+    """Another process is training or testing the run in this directory (a `--resume` beside
+    a sweep's worker, two sweeps on one `--out`): raised before anything is written."""
+
+
+RUN_LOCK = ".run.lock"
+"""The file a process holds an exclusive `flock` on while it writes the run in its directory
+(released when the process ends, however it ends)."""
+
+
+@contextlib.contextmanager
+def holding_run(directory: Path):
+    """Holds the run directory's lock; a RunBusy where another process holds it."""
+    import fcntl
+
+    directory.mkdir(parents=True, exist_ok=True)
+    with (directory / RUN_LOCK).open("a") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RunBusy(f"{directory} is being run by another process now: wait for it, or stop it") from None
+        yield
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -300,8 +326,11 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
         algorithm = construct(plan.algorithm_class, plan.config, factory, seed=request.seed, device=device)
     except UnsupportedEnv as error:  # the algorithm refuses the task's env (DDPG+HER on the hopper)
         raise CannotRun(f"{request.algorithm} cannot train on {plan.task}: {error}") from error
-    write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
-    return _continue(algorithm, plan, directory, [], report, bar)
+    with holding_run(directory):
+        if (directory / "run.json").exists():  # another process began it meanwhile
+            raise RunBusy(f"{directory} was begun by another process meanwhile; resume it with --resume {directory}")
+        write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
+        return _continue(algorithm, plan, directory, [], report, bar)
 
 
 def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bool = False) -> Path:
@@ -396,13 +425,16 @@ def file_sha256(path: Path) -> str:
 def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool = False) -> Path:
     """Trains a reopened run on to its budget and tests it; its directory."""
     counts = _counts(run.algorithm)
-    for folder in (run.directory, run.directory / TESTED):  # a kill mid-write left these
-        remove_stale_temporaries(folder)
-    # the curve agrees with the checkpoint from here on
-    write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
-    record_resume(run.directory, counts, run.plan.request.device)
-    report(f"resuming {run.directory} {_resumed_at(run.algorithm, counts)}")
-    return _continue(run.algorithm, run.plan, run.directory, run.rows, report, bar)
+    with holding_run(run.directory):
+        if (run.directory / "evaluation.json").exists():  # another process finished it meanwhile
+            raise RunBusy(f"{run.directory} was finished by another process meanwhile")
+        for folder in (run.directory, run.directory / TESTED):  # a kill mid-write left these
+            remove_stale_temporaries(folder)
+        # the curve agrees with the checkpoint from here on
+        write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
+        record_resume(run.directory, counts, run.plan.request.device)
+        report(f"resuming {run.directory} {_resumed_at(run.algorithm, counts)}")
+        return _continue(run.algorithm, run.plan, run.directory, run.rows, report, bar)
 
 
 def _resumed_at(algorithm: Algorithm, counts: dict[str, int]) -> str:

@@ -228,6 +228,19 @@ def test_a_run_that_crashes_logs_its_traceback_and_the_sweep_exits_1_not_2(tmp_p
         assert "1 of 1 runs failed" in error and ("sweep.log holds its traceback" in error) == (kind == "crashed")
 
 
+def test_a_run_that_another_process_runs_is_not_tried_again_and_is_the_users_to_settle(tmp_path):
+    """A second process on one run directory is refused (`holding_run`); retrying would too."""
+    import fcntl
+
+    (request,) = sweep_requests(["random"], ["hopper"], [0], budget=Budget(steps=1), out=tmp_path)
+    request.directory.mkdir(parents=True)
+    with (request.directory / ".run.lock").open("a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)  # as a `--resume` of the same run holds it
+        outcome = run_or_resume(request, retries=2)
+    assert outcome["retry"] is False and "is being run by another process now" in outcome["error"]
+    assert not (request.directory / "run.json").exists()
+
+
 def test_a_huge_seed_range_is_refused_before_it_is_listed(capsys):
     import time
 

@@ -564,6 +564,32 @@ def test_a_run_from_before_a_config_field_goes_on_as_it_ran(tmp_path, capsys):
     assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "1"]) == 0
 
 
+def test_a_run_that_another_process_runs_is_refused_before_anything_is_written(short_ddpg_run, tmp_path, capsys):
+    """Two processes on one run directory (a `--resume` beside a sweep's worker, two sweeps on
+    one `--out`) would each append rows and overwrite the other's checkpoints."""
+    import fcntl
+    import shutil
+
+    directory = tmp_path / "runs" / "ddpg-her-reacher-E-seed0"
+    shutil.copytree(short_ddpg_run, directory)
+    (directory / "evaluation.json").unlink()
+    before = {path.name: path.read_bytes() for path in directory.iterdir() if path.is_file()}
+    fresh = tmp_path / "fresh" / "ddpg-her-reacher-E-seed0"
+    fresh.mkdir(parents=True)
+    with (directory / ".run.lock").open("a") as held, (fresh / ".run.lock").open("a") as held_fresh:
+        fcntl.flock(held, fcntl.LOCK_EX)  # as the other process holds them
+        fcntl.flock(held_fresh, fcntl.LOCK_EX)
+        capsys.readouterr()
+        assert main(["run", "--resume", str(directory)]) == 2
+        assert f"{directory} is being run by another process now" in capsys.readouterr().err
+        assert {path.name: path.read_bytes() for path in directory.iterdir() if path.is_file()} == before
+        argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "2", "--out", str(fresh.parent)]
+        assert main(argv) == 2 and "is being run by another process now" in capsys.readouterr().err
+        assert not (fresh / "run.json").exists()
+    assert main(["run", "--resume", str(directory)]) == 0  # the lock goes with its holder
+    assert (directory / "evaluation.json").exists()
+
+
 def test_a_run_resumed_before_its_first_checkpoint_keeps_the_config_it_was_made_with(
     short_ddpg_run, tmp_path, monkeypatch
 ):

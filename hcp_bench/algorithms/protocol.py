@@ -108,11 +108,14 @@ def construct(cls: type[Algorithm], config: Any, env_factory: EnvFactory, *, see
 def recorded_config(algorithm_class: type[Algorithm], recorded: Mapping[str, Any], where: str | Path) -> Any:
     """The config that a checkpoint or a `run.json` (`where`) recorded for `algorithm_class`:
     each field added since, at the value its config class's `FIELDS_ADDED` names for records
-    without it (else its default), and JSON's lists read back as tuples. A ValueError naming
+    without it (else its default), and JSON's lists read back as tuples where the field's
+    default is one (layer sizes). A ValueError naming
     `where` for a field this version does not have."""
     config_class = algorithm_class.Config
     added = {name: value for name, value in getattr(config_class, "FIELDS_ADDED", {}).items() if name not in recorded}
-    values = {name: tuple(value) if isinstance(value, list) else value for name, value in recorded.items()}
+    fields = dataclasses.fields(config_class) if dataclasses.is_dataclass(config_class) else ()
+    tuples = {field.name for field in fields if isinstance(field.default, tuple)}
+    values = {name: tuple(v) if name in tuples and isinstance(v, list) else v for name, v in recorded.items()}
     try:
         return config_class(**added, **values)
     except TypeError as error:  # a field this version of the algorithm does not have, or lacks

@@ -200,7 +200,7 @@ def key_fields(run: dict[str, Any], result: dict[str, Any]) -> dict[str, Any]:
 def run_key_fields(run: dict[str, Any]) -> dict[str, Any]:
     """The task and `KEY` columns that every pool of `run` shares (all but the pool and its
     protocol): what a plot's line stands for."""
-    budget = run.get("budget", {})
+    budget = run.get("budget") or {}
     return {
         "task": run["task"],
         "split": run["split"],

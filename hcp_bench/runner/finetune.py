@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from hcp_bench.algorithms import Algorithm, construct, get_algorithm
+from hcp_bench.algorithms.protocol import recorded_config
 from hcp_bench.files import read_json
 from hcp_bench.runner.evaluation import check_evaluation, evaluate_pool
 from hcp_bench.runner.train import (
@@ -176,8 +177,8 @@ def run_finetune(plan: FinetunePlan, report: Callable[[str], None] = print) -> P
             hopper_steps=VALIDATION_HOPPER_STEPS,
         )
 
-    def fresh() -> Algorithm:
-        config = algorithm_class.Config(**info["config"])
+    def fresh() -> Algorithm:  # the run's config as it ran (a field added since as FIELDS_ADDED says)
+        config = recorded_config(algorithm_class, info["config"], Path(request.run) / "run.json")
         return construct(algorithm_class, config, factory, seed=int(info["seed"]), device=device)
 
     for arm in ARMS[: 2 if request.scratch else 1]:

@@ -30,6 +30,7 @@ import csv
 import dataclasses
 import datetime
 import json
+import os
 import platform
 import sys
 import time
@@ -79,12 +80,26 @@ class RunBusy(FileExistsError):
 
 RUN_LOCK = ".run.lock"
 """The file a process holds an exclusive `flock` on while it writes the run in its directory
-(released when the process ends, however it ends)."""
+(released when the process ends, however it ends: the processes it forks, PPO's actors and
+DDPG+HER's explorer, close their copy, so one that outlives it holds nothing)."""
+
+_HELD_LOCKS: set = set()
+"""The lock files this process holds open (`holding_run`), closed in a forked child."""
+
+
+def _close_held_locks_in_child() -> None:
+    for handle in list(_HELD_LOCKS):
+        handle.close()  # the child's copy only: the parent keeps its lock
+    _HELD_LOCKS.clear()
+
+
+os.register_at_fork(after_in_child=_close_held_locks_in_child)
 
 
 @contextlib.contextmanager
 def holding_run(directory: Path):
-    """Holds the run directory's lock; a RunBusy where another process holds it."""
+    """Holds the run directory's lock; a RunBusy where another process holds it. Where the file
+    system has no `flock` (some network mounts), the run goes on unguarded."""
     import fcntl
 
     directory.mkdir(parents=True, exist_ok=True)
@@ -93,7 +108,13 @@ def holding_run(directory: Path):
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise RunBusy(f"{directory} is being run by another process now: wait for it, or stop it") from None
-        yield
+        except OSError:  # no locks on this file system: nothing to guard with
+            pass
+        _HELD_LOCKS.add(handle)
+        try:
+            yield
+        finally:
+            _HELD_LOCKS.discard(handle)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -349,6 +370,9 @@ class Reopened:
     directory: Path
     rows: list[dict]
     """`progress.csv`'s rows up to the checkpoint."""
+    files: tuple | None = None
+    """The run's files as they were read (`_files_now`): another process that wrote them since
+    makes `continue_run` refuse to go on from what it read."""
 
 
 def reopen(directory: str | Path, device: str | None = None) -> Reopened:
@@ -356,6 +380,7 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     FileNotFoundError for a missing or broken run directory, a FileExistsError for a finished
     run (the command line reports these as the user's; what `continue_run` raises is not)."""
     directory = Path(directory)
+    files = _files_now(directory)
     info = info_of(directory)
     check_same_robots(info, directory)
     request = _request_of(info, directory)
@@ -378,7 +403,14 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     rows = [row for row in read_progress(directory, fields) if all(int(row[k]) <= v for k, v in counts.items())]
     if plan.algorithm_class.learns and not (directory / "checkpoint.pt").exists():
         rows = []  # killed before its first checkpoint: it starts again, and so does its curve
-    return Reopened(algorithm, plan, directory, rows)
+    return Reopened(algorithm, plan, directory, rows, files)
+
+
+def _files_now(directory: Path) -> tuple:
+    """(name, modification time, size) of the files a resume goes on from."""
+    names = ("run.json", "progress.csv", "checkpoint.pt", CHECKPOINT_COUNT)
+    stats = [(name, (directory / name).stat()) for name in names if (directory / name).exists()]
+    return tuple((name, stat.st_mtime_ns, stat.st_size) for name, stat in stats)
 
 
 CHECKPOINT_COUNT = "checkpoint-count.json"
@@ -426,8 +458,9 @@ def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool
     """Trains a reopened run on to its budget and tests it; its directory."""
     counts = _counts(run.algorithm)
     with holding_run(run.directory):
-        if (run.directory / "evaluation.json").exists():  # another process finished it meanwhile
-            raise RunBusy(f"{run.directory} was finished by another process meanwhile")
+        changed = run.files is not None and _files_now(run.directory) != run.files
+        if changed or (run.directory / "evaluation.json").exists():
+            raise RunBusy(f"{run.directory} was written by another process since it was read: resume it again")
         for folder in (run.directory, run.directory / TESTED):  # a kill mid-write left these
             remove_stale_temporaries(folder)
         # the curve agrees with the checkpoint from here on

@@ -403,3 +403,13 @@ def test_an_export_is_not_written_where_build_would_take_it_for_a_board(tmp_path
     assert main([*argv, "--csv", str(tmp_path / "boards" / "hopper.csv")]) == 2  # no hopper board yet
     assert "is a leaderboard: name another file" in capsys.readouterr().err
     assert not (tmp_path / "boards" / "hopper.csv").exists()
+
+
+def test_a_run_without_a_budget_has_a_key_of_blank_budgets():
+    """A plot reads run.json files of runs still training, or of plug-ins: `budget: null` is
+    no budget, not an AttributeError."""
+    from hcp_bench.leaderboard.build import run_key_fields
+
+    run = {"task": "hopper", "split": "hopper", "algorithm": "ppo", "preset": "cpu", "budget": None}
+    fields = run_key_fields(run)
+    assert fields["budget_episodes"] is None and fields["budget_steps"] is None

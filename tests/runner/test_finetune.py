@@ -164,3 +164,25 @@ def test_hcp_i_is_pointed_to_adapt(tmp_path, capsys):
     assert main(["finetune", "--run", str(directory), "--pool", "test:E", "--episodes", "2"]) == 2
     assert "adapt" in capsys.readouterr().err
     assert not (directory / "finetune").exists()  # refused before anything was written
+
+
+def test_the_scratch_arm_of_a_run_from_before_a_config_field_is_built_as_the_run_was(tmp_path):
+    """A DDPG+HER run recorded before `achieved_goal_input` had the achieved goal in its input;
+    before, its pretrained arm kept it (from the checkpoint) and its scratch arm lost it."""
+    import torch
+
+    argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]
+    assert main([*argv, "--set", "achieved_goal_input=true"]) == 0
+    run = tmp_path / "hcp-e-reacher-E-seed0"
+    payload = torch.load(run / "checkpoint.pt", weights_only=True)
+    del payload["config"]["achieved_goal_input"]
+    torch.save(payload, run / "checkpoint.pt")
+    info = json.loads((run / "run.json").read_text())
+    del info["config"]["achieved_goal_input"]
+    info["overrides"] = []
+    (run / "run.json").write_text(json.dumps(info))
+    argv = ["finetune", "--run", str(run), "--pool", "test:E", "--episodes", "1", "--eval-every", "1"]
+    assert main([*argv, "--robots", "1"]) == 0
+    for arm in ("pretrained", "scratch"):
+        checkpoint = torch.load(run / "finetune" / "test-E" / arm / "checkpoint.pt", weights_only=True)
+        assert checkpoint["config"]["achieved_goal_input"] is True, arm

@@ -590,6 +590,58 @@ def test_a_run_that_another_process_runs_is_refused_before_anything_is_written(s
     assert (directory / "evaluation.json").exists()
 
 
+def test_actor_processes_that_outlive_a_killed_run_do_not_hold_its_lock(tmp_path):
+    """PPO's actors are forked while the run holds its lock. Killed, the run leaves them alive;
+    before, their copy of the lock's file kept the run busy, and it could not be resumed."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from hcp_bench.runner.train import holding_run
+
+    out = tmp_path / "runs"
+    command = [sys.executable, "-m", "hcp_bench", "run", "--algo", "ppo", "--split", "hopper", "--steps", "200000"]
+    command += ["--set", "workers=2", "--out", str(out)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, start_new_session=True)
+    directory = out / "ppo-hopper-seed0"
+    try:
+        deadline = time.monotonic() + 300
+        while not (directory / "progress.csv").exists() and time.monotonic() < deadline and process.poll() is None:
+            time.sleep(0.2)
+        process.send_signal(signal.SIGKILL)  # the run only
+        process.wait()
+        os.killpg(process.pid, 0)  # its actor processes live on (else this test tests nothing)
+        with holding_run(directory):
+            pass
+    finally:
+        try:
+            os.killpg(process.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+def test_a_run_written_by_another_process_after_it_was_read_is_not_gone_on_with(short_ddpg_run, tmp_path):
+    """Read, then locked: another process may have written a newer checkpoint between the two;
+    going on from the older one would overwrite it."""
+    import os
+    import shutil
+
+    from hcp_bench.runner.train import RunBusy, continue_run, reopen
+
+    directory = tmp_path / "run"
+    shutil.copytree(short_ddpg_run, directory)
+    (directory / "evaluation.json").unlink()
+    reopened = reopen(directory)
+    progress = directory / "progress.csv"
+    os.utime(progress, ns=(progress.stat().st_atime_ns, progress.stat().st_mtime_ns + 10**9))  # as a newer row
+    with pytest.raises(RunBusy, match="written by another process since it was read"):
+        continue_run(reopened)
+    continue_run(reopen(directory))  # read again, it goes on
+    assert (directory / "evaluation.json").exists()
+
+
 def test_a_run_resumed_before_its_first_checkpoint_keeps_the_config_it_was_made_with(
     short_ddpg_run, tmp_path, monkeypatch
 ):

@@ -834,7 +834,7 @@ def info_of(directory: Path) -> dict[str, Any]:
         for key, kind in RUN_TYPES.items()
         if key in info and not isinstance(info[key], kind)
     ]
-    wrong += _protocol_problems(info.get("protocol", {}))
+    wrong += _protocol_problems(info.get("protocol"))  # none: a run from before protocols were recorded
     if not all(isinstance(assignment, str) for assignment in info.get("overrides", [])):
         wrong.append(f"overrides {info['overrides']!r} are not FIELD=VALUE texts")
     if wrong:

@@ -109,8 +109,8 @@ def recorded_config(algorithm_class: type[Algorithm], recorded: Mapping[str, Any
     """The config that a checkpoint or a `run.json` (`where`) recorded for `algorithm_class`:
     each field added since, at the value its config class's `FIELDS_ADDED` names for records
     without it (else its default), and JSON's lists read back as tuples where the field's
-    default is one (layer sizes). A ValueError naming
-    `where` for a field this version does not have."""
+    default is one (layer sizes). A ValueError naming `where` for a field this version does
+    not have."""
     config_class = algorithm_class.Config
     added = {name: value for name, value in getattr(config_class, "FIELDS_ADDED", {}).items() if name not in recorded}
     fields = dataclasses.fields(config_class) if dataclasses.is_dataclass(config_class) else ()

@@ -396,7 +396,8 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     else:
         factory = training_env_factory(plan.algorithm_class, plan.request.split, plan.task)
         device = resolve_device(plan.request.device)
-        config = _run_config(plan.algorithm_class, info, directory) or plan.config  # as it was made, not as today
+        config = _run_config(plan.algorithm_class, info, directory)  # as it was made, not as today's preset
+        config = plan.config if config is None else config
         algorithm = construct(plan.algorithm_class, config, factory, seed=plan.request.seed, device=device)
     counts = _counts(algorithm) or recorded_count(directory)
     fields = plan.request.sizes.progress_fields()
@@ -948,7 +949,8 @@ def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, di
     if not checkpoint.is_file():
         if algorithm_class.learns:
             raise FileNotFoundError(f"{directory} has no checkpoint.pt yet (the run stopped before its first row)")
-        config = _run_config(algorithm_class, info, directory) or algorithm_class.preset(info["preset"])
+        config = _run_config(algorithm_class, info, directory)
+        config = algorithm_class.preset(info["preset"]) if config is None else config
         return construct(algorithm_class, config, factory, seed=int(info["seed"])), info
     return algorithm_class.load(checkpoint, factory, device=device), info
 

@@ -386,9 +386,9 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     request = _request_of(info, directory)
     if device is not None:  # where it runs now, not what it is: a CUDA run may go on on a CPU
         request = dataclasses.replace(request, device=device)
-    plan = plan_run(request)
-    if (directory / "evaluation.json").exists():
+    if (directory / "evaluation.json").exists():  # before the plan: a finished run need not fit today's presets
         raise FileExistsError(f"{directory} has finished (its evaluation.json is written); nothing to resume")
+    plan = plan_run(request)
     for kept in sorted((directory / TESTED).glob("*.json")):  # a broken one would stop the final test
         read_tested(kept)
     if (directory / "checkpoint.pt").exists() or not plan.algorithm_class.learns:

@@ -642,6 +642,21 @@ def test_a_run_written_by_another_process_after_it_was_read_is_not_gone_on_with(
     assert (directory / "evaluation.json").exists()
 
 
+def test_a_finished_run_is_said_to_be_finished_even_where_it_no_longer_fits_todays_presets(
+    short_ddpg_run, tmp_path, capsys
+):
+    """Before, a field its `--set` named and this version lacks was reported instead."""
+    import shutil
+
+    directory = tmp_path / "run"
+    shutil.copytree(short_ddpg_run, directory)
+    info = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**info, "overrides": ["gone_field=1"]}))
+    capsys.readouterr()
+    assert main(["run", "--resume", str(directory)]) == 2
+    assert "has finished (its evaluation.json is written)" in capsys.readouterr().err
+
+
 def test_a_run_resumed_before_its_first_checkpoint_keeps_the_config_it_was_made_with(
     short_ddpg_run, tmp_path, monkeypatch
 ):

@@ -88,9 +88,9 @@ def _labels(arms: list[Arm]) -> dict[Arm, str]:
     """Each arm's label: its algorithm, with what tells it from the algorithm's other arms
     (the task; the preset and budget; the version; the robots' hashes; the config's hash)."""
     labels = {}
-    for arm in set(arms):
-        fields = dict(arm)
-        siblings = [dict(other) for other in set(arms) if dict(other)["algorithm"] == fields["algorithm"]]
+    fields_of = {arm: dict(arm) for arm in set(arms)}
+    for arm, fields in fields_of.items():
+        siblings = [other for other in fields_of.values() if other["algorithm"] == fields["algorithm"]]
 
         def differ(*columns: str, siblings=siblings) -> bool:
             return len({tuple(other[column] for column in columns) for other in siblings}) > 1

@@ -94,12 +94,8 @@ def export(boards: Path, path: Path, task: str | None = None, form: str = "csv")
         raise ValueError(f"--csv {str(path)!r}: name a file to write, not a folder")
     found, chosen = _chosen_boards(boards, task)
     in_boards = Path(path).resolve().parent == Path(boards).resolve()
-    if (
-        in_boards
-        and Path(path).suffix == ".csv"
-        and Path(path).stem in TASKS
-        or any(Path(path).resolve() == board.resolve() for board in found)
-    ):  # a board, or the name `build` would take for one
+    board_name = in_boards and Path(path).suffix == ".csv" and Path(path).stem in TASKS  # `build` would take it
+    if board_name or any(Path(path).resolve() == board.resolve() for board in found):
         raise ValueError(f"--csv {str(path)!r} is a leaderboard: name another file to write")
     rows = [row for board in chosen for row in read_rows(board)]
     with atomic_path(path) as temporary:

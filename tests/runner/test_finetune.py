@@ -9,6 +9,7 @@ from hcp_bench.cli import main
 from hcp_bench.runner import evaluate_pool, load_run, training_env_factory
 from hcp_bench.runner.finetune import SCORE_SEED, FinetuneRequest, finetune
 from hcp_bench.runner.train import read_progress
+from tests.runner.test_train import recorded_before_the_field
 
 
 @pytest.fixture(scope="module")
@@ -174,13 +175,7 @@ def test_the_scratch_arm_of_a_run_from_before_a_config_field_is_built_as_the_run
     argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]
     assert main([*argv, "--set", "achieved_goal_input=true"]) == 0
     run = tmp_path / "hcp-e-reacher-E-seed0"
-    payload = torch.load(run / "checkpoint.pt", weights_only=True)
-    del payload["config"]["achieved_goal_input"]
-    torch.save(payload, run / "checkpoint.pt")
-    info = json.loads((run / "run.json").read_text())
-    del info["config"]["achieved_goal_input"]
-    info["overrides"] = []
-    (run / "run.json").write_text(json.dumps(info))
+    recorded_before_the_field(run, "achieved_goal_input")
     argv = ["finetune", "--run", str(run), "--pool", "test:E", "--episodes", "1", "--eval-every", "1"]
     assert main([*argv, "--robots", "1"]) == 0
     for arm in ("pretrained", "scratch"):

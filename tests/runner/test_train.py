@@ -539,25 +539,32 @@ def test_a_checkpoint_that_reads_but_does_not_fit_is_one_line(short_ddpg_run, ch
     assert f"{directory / 'checkpoint.pt'}" in error and message in error and len(error.strip().splitlines()) == 1
 
 
+def recorded_before_the_field(directory, field):
+    """Rewrites a run's checkpoint and `run.json` as a version without config `field` wrote
+    them (the run made with `--set FIELD=...`, its only override)."""
+    import torch
+
+    payload = torch.load(directory / "checkpoint.pt", weights_only=True)
+    del payload["config"][field]
+    torch.save(payload, directory / "checkpoint.pt")
+    info = json.loads((directory / "run.json").read_text())
+    del info["config"][field]
+    info["overrides"] = []
+    (directory / "run.json").write_text(json.dumps(info))
+
+
 def test_a_run_from_before_a_config_field_goes_on_as_it_ran(tmp_path, capsys):
     """A run made before `achieved_goal_input` existed had the achieved goal in its input: its
     checkpoint and `run.json` lack the field, and it is read back with the field on
     (`FIELDS_ADDED`). Before, the field's new default built narrower networks than the
     checkpoint's, and the run could be neither tested nor resumed."""
-    import torch
 
     from hcp_bench.runner.train import load_run
 
     argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]
     assert main([*argv, "--set", "achieved_goal_input=true"]) == 0
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
-    payload = torch.load(directory / "checkpoint.pt", weights_only=True)
-    del payload["config"]["achieved_goal_input"]  # as a checkpoint of before 183f3ca
-    torch.save(payload, directory / "checkpoint.pt")
-    info = json.loads((directory / "run.json").read_text())
-    del info["config"]["achieved_goal_input"]
-    info["overrides"] = []
-    (directory / "run.json").write_text(json.dumps(info))
+    recorded_before_the_field(directory, "achieved_goal_input")
     algorithm, _ = load_run(directory)
     assert algorithm.config.achieved_goal_input is True and algorithm.actor.net[0].in_features == 14 + 6
     capsys.readouterr()

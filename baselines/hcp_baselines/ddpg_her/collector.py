@@ -9,17 +9,19 @@ gets its reset and noise seeds from the learner's random generator, so a run is 
 as the sequential one (though not the same run).
 
 The process is forked (the env factory need not pickle) and makes its own env; a failure in
-it reaches the learner with its traceback.
+it reaches the learner with its traceback, and it ends when the learner's process does
+(`hcp_baselines.common.forked`).
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import traceback
 from typing import Any
 
 import numpy as np
 import torch
+
+from hcp_baselines.common.forked import fork_server
 
 
 def _serve(connection, algorithm) -> None:
@@ -48,11 +50,7 @@ class EpisodeProcess:
     """One forked process that plays `algorithm`'s exploring episodes on request."""
 
     def __init__(self, algorithm) -> None:
-        context = multiprocessing.get_context("fork")
-        self.connection, child = context.Pipe()
-        self.process = context.Process(target=_serve, args=(child, algorithm), daemon=True)
-        self.process.start()
-        child.close()
+        self.connection, self.process = fork_server(_serve, algorithm)
         self.pending = False
 
     def start(self, acting_state: dict[str, np.ndarray], episodes: int, seed: int) -> None:

@@ -3,14 +3,14 @@
 A `Collector` steps its envs in this process. `ActorPool` spreads the envs over worker
 processes (forked, so the env factory need not pickle), each with a `Collector`, and sends
 each worker the policy's weights once per rollout; the workers step and act on their own
-and send back whole rollouts, so a rollout costs two messages per worker, not two per step.
+and send back whole rollouts, so a rollout costs two messages per worker, not two per step;
+they end when the learner's process does (`hcp_baselines.common.forked`).
 Envs keep their episodes running from one rollout to the next, as PPO's actors do; an episode
 cut by the env's time limit is bootstrapped with the value of its last observation.
 """
 
 from __future__ import annotations
 
-import multiprocessing
 import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from hcp_baselines.common.forked import fork_server
 from hcp_baselines.ppo.policy import ActorCritic
 
 Rollout = dict[str, Any]
@@ -183,18 +184,13 @@ class ActorPool:
             self.processes: list = []
             return
         self.local = None
-        context = multiprocessing.get_context("fork")
         self.connections, self.processes = [], []
         for worker, share in enumerate(shares):
-            parent, child = context.Pipe()
 
             def make_envs(share=share):
                 return [env_factory(int(i)) for i in share]
 
-            arguments = (child, make_envs, seed + 7919 * worker, threads)
-            process = context.Process(target=_serve, args=arguments, daemon=True)
-            process.start()
-            child.close()
+            parent, process = fork_server(_serve, make_envs, seed + 7919 * worker, threads)
             self.connections.append(parent)
             self.processes.append(process)
 

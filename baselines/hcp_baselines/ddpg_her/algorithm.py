@@ -11,11 +11,11 @@ state and desired goal, and the robot's `hardware` vector when the variant has o
 authors' (the achieved goal, the POI's position, only with `achieved_goal_input`).
 
 `paper` is Table 3 exactly, with the authors' code for what the table leaves out. `cpu`
-differs in one thing, `learn_during_warmup` (`CPU_CHANGES`): every figure of
-docs/algorithms.md was measured that way (the paper's other settings, with the POI's position
-in the input, reached 80 % of the calibration goals within 3,000 episodes on seeds 0 and 1),
-before a review found that the
-authors start the gradient steps after the warm-up. `smoke` is a seconds-long run for tests.
+(`CPU_CHANGES`) takes the gradient steps from the first episode, and steps ten times larger
+(lr 1e-3) with OpenAI's penalty on the actor's squared output: at the authors' input it
+reached 80 % and 90 % of the calibration goals within 3,000 episodes on seeds 0 and 1, where
+the paper's step sizes reached 40 % at best on seed 0 (docs/algorithms.md). `smoke` is a
+seconds-long run for tests.
 """
 
 from __future__ import annotations
@@ -88,10 +88,17 @@ class DdpgHerConfig:
 
 
 PAPER = DdpgHerConfig()
-CPU_CHANGES = dict(learn_during_warmup=True)
-"""`cpu`: `paper` with the gradient steps taken during the warm-up too (5,000 more on the first
-50 episodes' random actions), as the calibration and reacher-E figures were measured; `paper`
-as the authors' code, not measured here (docs/algorithms.md)."""
+CPU_CHANGES = dict(learn_during_warmup=True, actor_lr=1e-3, critic_lr=1e-3, action_l2=1.0)
+"""`cpu`: `paper` with
+- the gradient steps taken during the warm-up too (5,000 more on the first 50 episodes'
+  random actions), as every DDPG+HER figure was measured;
+- actor and critic lr 1e-3 (Table 3: 1e-4) and a penalty of 1.0 on the actor's squared
+  output (Table 3: none; OpenAI's HER uses it), since 2026-12-17: on the calibration robot,
+  at the authors' input, seed 0 reached 80 % of the goals at 2,400 episodes (40 % at best
+  with lr 1e-4 and no penalty) and seed 1 90 % at 2,600, where the target is 80 % within
+  3,000 (docs/algorithms.md, "`cpu` since 2026-12-17"). The issue's calibration before the
+  work had found the same setting best (80 % at 3,000 on seed 1).
+HCP-I's vectors keep their step size (1e-4, `embedding_lr`); not measured at 1e-3."""
 SMOKE = dict(warmup_episodes=1, gradient_steps=5, batch_size=32, buffer_size=20_000, learn_during_warmup=True)
 """What the `smoke` presets change: a seconds-long run for tests."""
 EPISODE_STEPS = 200
@@ -403,7 +410,7 @@ class HcpIConfig(DdpgHerConfig):
     embedding_dim: int = 32
     """Numbers per learned robot vector (SEED Table 4 gives 32 for the hopper)."""
     embedding_lr: float = 1e-4
-    """Adam's step size for the vectors (the networks' own in `paper`)."""
+    """Adam's step size for the vectors (the networks' own in `paper`; `cpu` keeps it)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()

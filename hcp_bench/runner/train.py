@@ -350,6 +350,8 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
     with holding_run(directory):
         if (directory / "run.json").exists():  # another process began it meanwhile
             raise RunBusy(f"{directory} was begun by another process meanwhile; resume it with --resume {directory}")
+        for folder in (directory, directory / TESTED):  # a kill while run.json was written left these
+            remove_stale_temporaries(folder)
         write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
         return _continue(algorithm, plan, directory, [], report, bar)
 

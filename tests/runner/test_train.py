@@ -29,6 +29,15 @@ def test_run_trains_and_saves_with_provenance(tmp_path, capsys):
     assert "finished" in capsys.readouterr().out
 
 
+def test_a_run_begun_where_a_kill_cut_off_its_first_write_starts_clean(tmp_path):
+    directory = tmp_path / "zero-action-reacher-E-seed0"
+    left = killed_mid_write(directory / "run.json")  # killed before run.json existed: no run to resume
+    assert left and not (directory / "run.json").exists()
+    argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    assert (directory / "evaluation.json").exists() and not any(path.exists() for path in left)
+
+
 def test_run_refuses_to_overwrite_a_run(tmp_path, capsys):
     argv = ["run", "--algo", "random", "--split", "hopper", "--steps", "1", "--out", str(tmp_path)]
     assert main(argv) == 0

@@ -98,6 +98,19 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
         assert torch.equal(value, resumed.actor.state_dict()[name]), name
 
 
+@pytest.mark.parametrize("name", ["ddpg-her", "hcp-e", "hcp-i"])
+def test_cpu_differs_from_paper_in_the_fields_its_docs_list_only(name):
+    """docs/algorithms.md ("DDPG+HER presets") and the README list these; HCP-I's vectors keep
+    the paper's step size."""
+    import dataclasses
+
+    algorithm_class = get_algorithm(name)
+    paper = dataclasses.asdict(algorithm_class.preset("paper"))
+    cpu = dataclasses.asdict(algorithm_class.preset("cpu"))
+    changed = {field: value for field, value in cpu.items() if paper[field] != value}
+    assert changed == {"learn_during_warmup": True, "actor_lr": 1e-3, "critic_lr": 1e-3, "action_l2": 1.0}
+
+
 @pytest.mark.parametrize("during_warmup", [False, True], ids=["paper-as-the-authors", "cpu-as-measured"])
 def test_the_gradient_steps_start_after_the_warm_up_unless_the_config_says_during_it(during_warmup):
     import dataclasses

@@ -1,7 +1,7 @@
 """Learning on one robot, measured as training goes on.
 
     python benchmarks/learning_single_robot.py --algo ddpg-her --preset cpu --episodes 3000 \
-        [--seed 0] [--eval-every 100] [--set actor_lr=1e-3 --set action_l2=1.0] [--out runs/single-robot]
+        [--seed 0] [--eval-every 100] [--set actor_lr=1e-4 --set critic_lr=1e-4] [--out runs/single-robot]
     python benchmarks/learning_single_robot.py --task hopper --algo ppo --preset cpu --steps 1000000 \
         [--eval-every 49152]
 

@@ -97,7 +97,7 @@ CPU_CHANGES = dict(learn_during_warmup=True, actor_lr=1e-3, critic_lr=1e-3, acti
   at the authors' input, seed 0 reached 80 % of the goals at 2,400 episodes (40 % at best
   with lr 1e-4 and no penalty) and seed 1 90 % at 2,600, where the target is 80 % within
   3,000 (docs/algorithms.md, "`cpu` since 2026-12-17"). The issue's calibration before the
-  work had found the same setting best (80 % at 3,000 on seed 1).
+  work had found the same setting best (issue 11: 80 % at 3,000 on seed 1, 10 goals).
 HCP-I's vectors keep their step size (1e-4, `embedding_lr`); not measured at 1e-3."""
 SMOKE = dict(warmup_episodes=1, gradient_steps=5, batch_size=32, buffer_size=20_000, learn_during_warmup=True)
 """What the `smoke` presets change: a seconds-long run for tests."""

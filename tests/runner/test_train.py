@@ -580,6 +580,21 @@ def test_a_run_from_before_a_config_field_goes_on_as_it_ran(tmp_path, capsys):
     assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "1"]) == 0
 
 
+def test_a_run_from_before_the_warm_up_field_took_gradient_steps_during_the_warm_up(short_ddpg_run, tmp_path):
+    """Until 2bc5022 DDPG+HER always learnt during its warm-up episodes: a config recorded then
+    reads back so (a run resumed before its first checkpoint, finetune's scratch arm)."""
+    import shutil
+
+    from hcp_bench.runner.train import load_run
+
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    shutil.copytree(short_ddpg_run, directory)
+    recorded_before_the_field(directory, "learn_during_warmup")
+    algorithm, _ = load_run(directory)
+    assert get_algorithm("ddpg-her").Config().learn_during_warmup is False  # today's default
+    assert algorithm.config.learn_during_warmup is True
+
+
 def test_a_run_that_another_process_runs_is_refused_before_anything_is_written(short_ddpg_run, tmp_path, capsys):
     """Two processes on one run directory (a `--resume` beside a sweep's worker, two sweeps on
     one `--out`) would each append rows and overwrite the other's checkpoints."""

@@ -74,9 +74,10 @@ class DdpgHerConfig:
     steps (`hcp_baselines.ddpg_her.collector`): both cores busy, the explorer's weights one
     episode's gradient steps behind. Off in `paper` (the reference's loop is sequential)."""
 
-    FIELDS_ADDED: ClassVar[dict[str, Any]] = {"achieved_goal_input": True}
+    FIELDS_ADDED: ClassVar[dict[str, Any]] = {"achieved_goal_input": True, "learn_during_warmup": True}
     """What a config recorded before each of these fields existed ran with (`recorded_config`):
-    until 183f3ca the achieved goal was in the networks' input."""
+    until 183f3ca the achieved goal was in the networks' input, and until 2bc5022 the gradient
+    steps began with the first episode."""
 
     def __post_init__(self) -> None:
         check_fields(

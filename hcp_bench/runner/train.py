@@ -350,8 +350,7 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
     with holding_run(directory):
         if (directory / "run.json").exists():  # another process began it meanwhile
             raise RunBusy(f"{directory} was begun by another process meanwhile; resume it with --resume {directory}")
-        for folder in (directory, directory / TESTED):  # a kill while run.json was written left these
-            remove_stale_temporaries(folder)
+        _remove_stale_writes(directory)  # a kill while run.json was first written left them
         write_json(directory / "run.json", _provenance(request, plan.algorithm_class, plan.config, plan.task, device))
         return _continue(algorithm, plan, directory, [], report, bar)
 
@@ -457,6 +456,13 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
+def _remove_stale_writes(directory: Path) -> None:
+    """Removes the temporaries a kill mid-write left in a run directory and its `tested/`
+    (only while this process holds the run: no other writes there)."""
+    for folder in (directory, directory / TESTED):
+        remove_stale_temporaries(folder)
+
+
 def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool = False) -> Path:
     """Trains a reopened run on to its budget and tests it; its directory."""
     counts = _counts(run.algorithm)
@@ -464,8 +470,7 @@ def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool
         changed = run.files is not None and _files_now(run.directory) != run.files
         if changed or (run.directory / "evaluation.json").exists():
             raise RunBusy(f"{run.directory} was written by another process since it was read: resume it again")
-        for folder in (run.directory, run.directory / TESTED):  # a kill mid-write left these
-            remove_stale_temporaries(folder)
+        _remove_stale_writes(run.directory)
         # the curve agrees with the checkpoint from here on
         write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
         record_resume(run.directory, counts, run.plan.request.device)

@@ -121,8 +121,15 @@ def _algos_list(args: argparse.Namespace) -> None:
         print(f"{row['name']:{width}s}  {origin:24s} {row['conditions_on']}")
 
 
+TEST_POLICY_CHOICES = ("last", "best-val")
+"""`hcp_bench.runner.train.TEST_POLICIES`, without importing the runner to build the parser."""
+TEST_POLICY_HELP = (
+    "which policy the final test tests: last, the one at the end of the budget, or best-val, the "
+    "checkpoint of the best validation row, as the authors test theirs (default: the preset's, last)"
+)
+
 RUN_SETTINGS = ("algo", "split", "task", "preset", "episodes", "steps", "seed", "set", "eval_every", "val_robots")
-RUN_SETTINGS += ("zero_shot", "out")
+RUN_SETTINGS += ("zero_shot", "test_policy", "out")
 """`run`'s options that make a run: `--resume` takes them from the run (only --device, where it
 goes on, and --quiet apply), so they must be left at their defaults (`args.unset`)."""
 
@@ -158,7 +165,8 @@ def _run(args: argparse.Namespace) -> None:
         unit = "every_steps" if budget.steps is not None else "every_episodes"
         zero_shot = _pool_list(args.zero_shot) or None
         protocol = PROTOCOLS[args.preset].with_changes(
-            **{unit: args.eval_every, "val_robots": args.val_robots, "zero_shot_pools": zero_shot}
+            **{unit: args.eval_every, "val_robots": args.val_robots, "zero_shot_pools": zero_shot},
+            test_policy=args.test_policy,
         )
         request = RunRequest(
             protocol=protocol,
@@ -223,7 +231,7 @@ def _eval(args: argparse.Namespace) -> None:
         if args.run_dir is not None:
             if args.algo_seed != 0:
                 raise ValueError("--algo-seed is for a row built here: a trained run acts as its checkpoint says")
-            algorithm, info = load_run(args.run_dir, device=args.device)
+            algorithm, info = load_run(args.run_dir, device=args.device, tested=True)
             if args.algo is not None and args.algo != info["algorithm"]:
                 raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
             split = args.split or info["split"]
@@ -376,6 +384,7 @@ def _sweep(args: argparse.Namespace) -> None:
             out=Path(args.out),
             task=args.task,
             zero_shot=_pool_list(args.zero_shot),
+            test_policy=args.test_policy,
             overrides=args.set,
         )
         check_sweep_options(
@@ -598,6 +607,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="test pools (comma-separated, e.g. test:E; held-out: the split's own) also scored at every "
         "validation, for zero-shot curves (default: none)",
     )
+    run.add_argument("--test-policy", choices=TEST_POLICY_CHOICES, help=TEST_POLICY_HELP)
     run.add_argument(
         "--device", help="auto (CUDA where present), cpu or cuda; default: auto, and with --resume the run's own"
     )
@@ -674,6 +684,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--zero-shot", metavar="POOLS", help="as run's; held-out: each split's held-out pool (default: none)"
     )
+    sweep.add_argument("--test-policy", choices=TEST_POLICY_CHOICES, help=TEST_POLICY_HELP)
     sweep.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="as run's, for every run")
     sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="a process pool here, or Ray")
     sweep.add_argument("--address", help="a Ray cluster's address (default: start a local Ray instance)")

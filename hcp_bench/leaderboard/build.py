@@ -2,8 +2,8 @@
 
 A run directory counts once it has `evaluation.json` (written by `hcp-bench run` when its
 training and final test are done). Runs are grouped by (task, split, test pool, algorithm,
-its distribution's version, preset, budget, config, the test's trials and robots, split and
-bank hashes); each group is one row (`COLUMNS`, documented in docs/leaderboards.md), and a
+its distribution's version, preset, budget, config, the test's trials and robots, the policy it
+tests, split and bank hashes); each group is one row (`COLUMNS`, documented in docs/leaderboards.md), and a
 seed may appear in it once (`DuplicateSeed`):
 
 - `mean`, `std`: over every trial of every seed (success rates, or returns on the hopper),
@@ -62,6 +62,7 @@ COLUMNS = (
     "iqm_high",
     "trials",
     "robots",
+    "test_policy",
     "final_distance",
     "episode_length",
     "wall_seconds",
@@ -85,6 +86,7 @@ KEY = (
     "config_sha256",
     "trials",
     "robots",
+    "test_policy",
     "split_sha256",
     "bank_sha256",
 )
@@ -210,6 +212,7 @@ def run_key_fields(run: dict[str, Any]) -> dict[str, Any]:
         "budget_episodes": budget.get("episodes"),
         "budget_steps": budget.get("steps"),
         "config_sha256": config_sha256(run.get("config", {})),
+        "test_policy": (run.get("protocol") or {}).get("test_policy", "last"),
         "split_sha256": run.get("split_sha256"),
         "bank_sha256": run.get("bank_sha256"),
     }
@@ -313,6 +316,8 @@ def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
             parts.append(f"--val-robots {protocol['val_robots']}")
         if protocol.get("zero_shot_pools"):
             parts.append(f"--zero-shot {','.join(protocol['zero_shot_pools'])}")
+        if protocol.get("test_policy", default.test_policy) != default.test_policy:
+            parts.append(f"--test-policy {protocol['test_policy']}")
     parts += [f"--set {shlex.quote(assignment)}" for assignment in run.get("overrides", ())]
     seed_list = sorted(seeds)
     parts.append("--seed N" if len(seed_list) > 1 else f"--seed {seed_list[0]}")
@@ -409,7 +414,12 @@ def _floor_key(row: dict[str, Any]) -> tuple[str, ...]:
 
 
 def _key(row: dict[str, Any]) -> tuple:
-    return tuple("" if row.get(field) is None else str(row.get(field)) for field in KEY)
+    filled = {**KEY_DEFAULTS, **{field: value for field, value in row.items() if value not in (None, "")}}
+    return tuple(str(filled.get(field, "")) for field in KEY)
+
+
+KEY_DEFAULTS = {"test_policy": "last"}
+"""What a key column added since means in a board written before it: every row then tested its last policy."""
 
 
 def _seeds(row: dict[str, Any]) -> list[str]:
@@ -417,8 +427,9 @@ def _seeds(row: dict[str, Any]) -> list[str]:
 
 
 def read_rows(path: Path) -> list[dict[str, str]]:
-    """The rows of the board at `path` (none if there is no file); a BrokenFile for a file that
-    is not a board (not text, or without the columns that name a row)."""
+    """The rows of the board at `path` (none if there is no file), a key column added since
+    filled in (`KEY_DEFAULTS`); a BrokenFile for a file that is not a board (not text, or
+    without the columns that name a row)."""
     if not Path(path).is_file():
         return []
     try:
@@ -431,6 +442,7 @@ def read_rows(path: Path) -> list[dict[str, str]]:
     if missing:
         raise BrokenFile(f"{path} is not a leaderboard CSV: it lacks the columns {missing}")
     for line, row in enumerate(rows, start=2):  # the header is line 1
+        row.update({field: value for field, value in KEY_DEFAULTS.items() if not row.get(field)})
         for column in NUMBERS:
             try:
                 float(row[column])
@@ -441,6 +453,7 @@ def read_rows(path: Path) -> list[dict[str, str]]:
 
 NUMBERS = ("mean", "std", "iqm", "iqm_low", "iqm_high")
 """The columns a board's reader computes with (`leaderboard export`)."""
-READ_NEEDS = ("task", *KEY, "metric", *NUMBERS, "seeds", "seed_list", "command")
+READ_NEEDS = ("task", *(field for field in KEY if field not in KEY_DEFAULTS), "metric", *NUMBERS, "seeds")
+READ_NEEDS += ("seed_list", "command")
 """The columns a board must have to be merged and exported. The others may be missing (a board
 from before they were added: a rebuild fills them in)."""

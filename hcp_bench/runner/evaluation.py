@@ -60,9 +60,14 @@ class PoolResult:
     def std(self) -> float:
         return float(np.std([trial.score for trial in self.trials]))
 
+    @property
+    def distance(self) -> float:
+        """The trials' mean final distance (m; manipulators) or distance travelled (m; hopper)."""
+        return float(np.mean([trial.distance for trial in self.trials]))
+
     def summary(self) -> str:
         trials, robots = len(self.trials), len(self.trials[0].robots)
-        distance = float(np.mean([t.distance for t in self.trials]))
+        distance = self.distance
         length = float(np.mean([t.length for t in self.trials]))
         if self.metric == "success":
             score = f"success {100 * self.mean:.1f} +- {100 * self.std:.1f} %"

@@ -67,12 +67,13 @@ def sweep_requests(
     out: Path = Path("runs"),
     task: str | None = None,
     zero_shot: Sequence[str] = (),
+    test_policy: str | None = None,
     overrides: Sequence[str] = (),
 ) -> list[RunRequest]:
     """Every combination, checked (unknown algorithm, split, task or preset, a test pool a
     split lacks, a `--set` field an algorithm lacks: a ValueError). `zero_shot` pools are
-    scored as each run trains (`held-out`: each split's own held-out pool); `overrides` are
-    every run's `--set`."""
+    scored as each run trains (`held-out`: each split's own held-out pool); `test_policy`
+    (None: the preset's) is what each run's final test tests; `overrides` are every run's `--set`."""
     from hcp_bench.runner.train import PROTOCOLS, plan_run
 
     for kind, names in (("algorithm", algorithms), ("split", splits)):
@@ -80,6 +81,9 @@ def sweep_requests(
         if repeated:  # two workers would share one run directory
             raise ValueError(f"{kind} {', '.join(repeated)} named twice: name each once")
     out = Path(out).absolute()  # a Ray worker's working directory is not the driver's
+    protocol = None  # an unknown preset: plan_run names it
+    if preset in PROTOCOLS:
+        protocol = PROTOCOLS[preset].with_changes(zero_shot_pools=tuple(zero_shot) or None, test_policy=test_policy)
     requests = []
     for algorithm in algorithms:
         for split in splits:
@@ -91,11 +95,7 @@ def sweep_requests(
                     seed=seed,
                     out=out,
                     task=task,
-                    protocol=(
-                        PROTOCOLS[preset].with_changes(zero_shot_pools=tuple(zero_shot))
-                        if zero_shot and preset in PROTOCOLS  # an unknown preset: plan_run names it
-                        else None
-                    ),
+                    protocol=protocol,
                     overrides=tuple(overrides),
                     **({"budget": budget} if budget is not None else {}),
                 )

@@ -11,6 +11,8 @@ The run directory (`OUT/ALGO-SPLIT-seedN/`) holds:
   `zero_shot_pools` (asked for with `--zero-shot`), the score on as many of that test pool's
   robots, in a column `POOL_score`: a zero-shot curve to report, never to choose anything by;
 - `checkpoint.pt`: the algorithm's state after the last row;
+- `best.pt` and `best.json`, under the protocol's `test_policy` `best-val` only: the checkpoint
+  of the best validation row so far (`best_row`) and that row;
 - `evaluation.json`: the final test on every test pool of the split (`test_trials` trials of
   `test_robots` robots, `hcp_bench.runner.evaluation`), written when training has finished.
 
@@ -30,8 +32,10 @@ import csv
 import dataclasses
 import datetime
 import json
+import math
 import os
 import platform
+import shutil
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -129,9 +133,16 @@ class Protocol:
     zero_shot_pools: tuple[str, ...] = ()
     """Test pools scored beside `val` at every row (on `val_robots` robots each): the paper's
     zero-shot curves. Held out still: a curve to report, not a signal to tune or stop on."""
+    test_policy: str = "last"
+    """Which policy the final test tests (`TEST_POLICIES`): `last`, the one at the end of the
+    budget, or `best-val`, the checkpoint of the best validation row (`best_row`), as the
+    authors test their `model_best.pth`. Chosen on `val` (the training types' unseen robots),
+    never on a test pool."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "zero_shot_pools", tuple(self.zero_shot_pools))  # a list from run.json
+        if self.test_policy not in TEST_POLICIES:
+            raise ValueError(f"test policy {self.test_policy!r}: expected one of {list(TEST_POLICIES)}")
 
     def with_changes(self, **changes: Any) -> Protocol:
         """This protocol with the fields given (not None) replaced."""
@@ -140,6 +151,10 @@ class Protocol:
     def progress_fields(self) -> tuple[str, ...]:
         """The columns of `progress.csv` under this protocol."""
         return PROGRESS_FIELDS + tuple(zero_shot_column(pool) for pool in self.zero_shot_pools)
+
+
+TEST_POLICIES = ("last", "best-val")
+"""`Protocol.test_policy`'s choices."""
 
 
 HELD_OUT = "held-out"
@@ -178,7 +193,9 @@ VALIDATION_HOPPER_STEPS = 1000
 """A validation episode on the hopper is as long as a training one; the final test's are 2048."""
 VALIDATION_SEED = 1_000_000
 """First reset seed of a validation (the final test starts at 0)."""
-PROGRESS_FIELDS = ("episodes", "steps", "wall_seconds", "val_score", "val_metric")
+PROGRESS_FIELDS = ("episodes", "steps", "wall_seconds", "val_score", "val_metric", "val_distance")
+"""`val_distance`: the validation's mean final distance to the goal (m), or distance travelled
+on the hopper; blank in rows that versions before it wrote."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -405,12 +422,14 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     rows = [row for row in read_progress(directory, fields) if all(int(row[k]) <= v for k, v in counts.items())]
     if plan.algorithm_class.learns and not (directory / "checkpoint.pt").exists():
         rows = []  # killed before its first checkpoint: it starts again, and so does its curve
+    if plan.request.sizes.test_policy == "best-val":
+        check_best(directory, rows)
     return Reopened(algorithm, plan, directory, rows, files)
 
 
 def _files_now(directory: Path) -> tuple:
     """(name, modification time, size) of the files a resume goes on from."""
-    names = ("run.json", "progress.csv", "checkpoint.pt", CHECKPOINT_COUNT)
+    names = ("run.json", "progress.csv", "checkpoint.pt", CHECKPOINT_COUNT, BEST_RECORD)
     stats = [(name, (directory / name).stat()) for name in names if (directory / name).exists()]
     return tuple((name, stat.st_mtime_ns, stat.st_size) for name, stat in stats)
 
@@ -456,6 +475,90 @@ def file_sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
+BEST_CHECKPOINT = "best.pt"
+"""Under `test_policy` `best-val`: the checkpoint of the best validation row so far."""
+BEST_RECORD = "best.json"
+"""The row whose checkpoint `BEST_CHECKPOINT` is (`row`, counted from 1, and its fields)."""
+
+
+def best_row(rows: Sequence[dict]) -> int | None:
+    """The index of the best validation row (None without rows): the highest `val_score`; of
+    rows that tie (success rates of 50 robots often do), on a manipulator the one nearest the
+    goal (`val_distance`, the authors' own criterion; blank, in rows from before the column,
+    counts as farthest); then the earliest."""
+
+    def number(text: Any, missing: float) -> float:
+        value = float(text) if text not in (None, "") else missing
+        return missing if math.isnan(value) else value
+
+    def rank(index: int) -> tuple[float, float, int]:
+        row = rows[index]
+        near = number(row.get("val_distance"), math.inf) if row.get("val_metric") == "success" else 0.0
+        return -number(row["val_score"], -math.inf), near, index
+
+    return min(range(len(rows)), key=rank) if rows else None
+
+
+def keep_best(algorithm: Algorithm, directory: Path, rows: Sequence[dict]) -> None:
+    """After the checkpoint of `rows[-1]`: where that row is the best (`best_row`), `best.pt`
+    becomes its checkpoint and `best.json` names it. `best.pt` is a hard link where the
+    algorithm saves as `Algorithm.save` does, atomically into a new file (the next checkpoint
+    then leaves the link's file alone: no copy of hundreds of MB); else, or where the file
+    system has no hard links, a copy."""
+    if best_row(rows) != len(rows) - 1:
+        return
+    source, target = directory / "checkpoint.pt", directory / BEST_CHECKPOINT
+    with atomic_path(target) as temporary:
+        try:
+            if type(algorithm).save is not Algorithm.save:
+                raise OSError("a save of its own may write into the file the link shares")
+            temporary.unlink()
+            os.link(source, temporary)
+        except OSError:
+            shutil.copyfile(source, temporary)
+    write_json(directory / BEST_RECORD, {"row": len(rows), **{key: str(value) for key, value in rows[-1].items()}})
+
+
+def check_best(directory: Path, rows: Sequence[dict]) -> None:
+    """A BrokenFile where `best.pt` is not the checkpoint of the best of the `rows` a resume
+    keeps. Where the best is the last row, `best.pt` may lag it (a kill between its checkpoint
+    and `keep_best`): the resume links it again (`continue_run`)."""
+    index = best_row(rows)
+    if index is None or index == len(rows) - 1:
+        return
+    path = directory / BEST_RECORD
+    record = read_json(path, {"row"}) if path.is_file() else None
+    expected = {"row": index + 1, **{key: str(value) for key, value in rows[index].items()}}
+    if record != expected or not (directory / BEST_CHECKPOINT).is_file():
+        raise BrokenFile(
+            f"{directory}: {BEST_CHECKPOINT} and {BEST_RECORD} should hold row {index + 1} of progress.csv, its "
+            f"best validation ({BEST_RECORD} holds {record}): the best checkpoint is lost; start the run again"
+        )
+
+
+def load_best(plan: RunPlan, directory: Path) -> Algorithm:
+    """The algorithm as `best.pt` holds it, checked against `best.json`'s counts."""
+    factory = training_env_factory(plan.algorithm_class, plan.request.split, plan.task)
+    best = plan.algorithm_class.load(directory / BEST_CHECKPOINT, factory, device=resolve_device(plan.request.device))
+    record = read_json(directory / BEST_RECORD, {"row"})
+    differ = {unit: value for unit, value in _counts(best).items() if str(value) != str(record.get(unit))}
+    if differ:
+        raise BrokenFile(f"{directory / BEST_CHECKPOINT} holds the policy at {differ}, not {BEST_RECORD}'s row")
+    return best
+
+
+def tested_checkpoint(directory: str | Path) -> Path:
+    """The checkpoint the run's final test tests: `best.pt` under `test_policy` `best-val`
+    (a FileNotFoundError before its first row), else `checkpoint.pt`."""
+    directory = Path(directory)
+    protocol = info_of(directory).get("protocol") or {}
+    if protocol.get("test_policy", "last") != "best-val":
+        return directory / "checkpoint.pt"
+    if not (directory / BEST_CHECKPOINT).is_file():
+        raise FileNotFoundError(f"{directory} tests its best validation's policy, and has no {BEST_CHECKPOINT} yet")
+    return directory / BEST_CHECKPOINT
+
+
 def _remove_stale_writes(directory: Path) -> None:
     """Removes the temporaries a kill mid-write left in a run directory and its `tested/`
     (only while this process holds the run: no other writes there)."""
@@ -473,6 +576,8 @@ def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool
         _remove_stale_writes(run.directory)
         # the curve agrees with the checkpoint from here on
         write_progress(run.directory, run.rows, run.plan.request.sizes.progress_fields())
+        if run.plan.request.sizes.test_policy == "best-val" and run.rows:
+            keep_best(run.algorithm, run.directory, run.rows)  # a kill may have come before it
         record_resume(run.directory, counts, run.plan.request.device)
         report(f"resuming {run.directory} {_resumed_at(run.algorithm, counts)}")
         return _continue(run.algorithm, run.plan, run.directory, run.rows, report, bar)
@@ -485,7 +590,12 @@ def _resumed_at(algorithm: Algorithm, counts: dict[str, int]) -> str:
         return "at its final test (it trains nothing)"
     if not counts:
         return "at its last checkpoint (the algorithm keeps no count of episodes or steps)"
-    return "at " + ", ".join(f"{unit[:-1]} {value}" for unit, value in counts.items())
+    return f"at {_counts_text(counts)}"
+
+
+def _counts_text(counts: dict[str, int]) -> str:
+    """`{"episodes": 500, "steps": 100000}` as `episode 500, step 100000`."""
+    return ", ".join(f"{unit[:-1]} {value}" for unit, value in counts.items()) or "a policy without counts"
 
 
 def record_resume(directory: Path, counts: dict[str, int], device: str = "auto") -> None:
@@ -582,11 +692,14 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
                 "wall_seconds": f"{wall:.1f}",
                 "val_score": f"{validation.mean:.6g}",
                 "val_metric": validation.metric,
+                "val_distance": f"{validation.distance:.6g}",
                 **{zero_shot_column(r.pool): f"{r.mean:.6g}" for r in zero_shot},
             }
         )
         write_progress(directory, rows, sizes.progress_fields())
         save_checkpoint(algorithm, directory, unit, done)
+        if sizes.test_policy == "best-val":
+            keep_best(algorithm, directory, rows)
         checkpointed = True
         left = wall / max(done, 1) * max(target - done, 0)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
@@ -597,16 +710,20 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     progress_bar.close()
     if not checkpointed:  # a reference row, which trains nothing
         save_checkpoint(algorithm, directory, unit, done)
+    policy = algorithm  # the one the final test tests
+    if sizes.test_policy == "best-val" and algorithm.learns:
+        policy = load_best(plan, directory)
+        report(f"testing the best validation's policy ({BEST_CHECKPOINT}: {_counts_text(_counts(policy))})")
     pools = pools_to_test(request.split)
-    stored = {pool: stored_result(algorithm, request, plan.task, pool, directory) for pool in pools}
+    stored = {pool: stored_result(policy, request, plan.task, pool, directory) for pool in pools}
     to_run = [pool for pool in pools if stored[pool] is None]  # for the time left
     tests = [  # a pool with no result yet is looked up again: a sweep's other run may have tested it since
         tested(
-            algorithm,
+            policy,
             request,
             plan.task,
             pool,
-            stored[pool] or stored_result(algorithm, request, plan.task, pool, directory),
+            stored[pool] or stored_result(policy, request, plan.task, pool, directory),
             report,
             directory,
             bar,
@@ -623,6 +740,8 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             "episodes": trained("episodes"),
             "steps": trained("steps"),
             "training_seconds": training_seconds,
+            "test_policy": sizes.test_policy,
+            "tested_counts": _counts(policy),
             "finished_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "results": [r.to_dict() for r in results],
             "reused_pools": [result.pool for result, reused in tests if reused],
@@ -887,6 +1006,8 @@ def _protocol_problems(protocol: Any) -> list[str]:
     pools = protocol.get("zero_shot_pools", [])
     if not isinstance(pools, list) or not all(isinstance(pool, str) for pool in pools):
         problems.append(f"protocol zero_shot_pools {pools!r} is not a list of pool names")
+    if protocol.get("test_policy", "last") not in TEST_POLICIES:
+        problems.append(f"protocol test_policy {protocol['test_policy']!r} is not one of {list(TEST_POLICIES)}")
     return problems
 
 
@@ -944,13 +1065,14 @@ def write_progress(directory: Path, rows: list[dict], fields: tuple[str, ...]) -
             writer.writerows(rows)
 
 
-def load_run(directory: str | Path, device: str = "auto") -> tuple[Algorithm, dict[str, Any]]:
-    """The trained algorithm of a run directory (from its last checkpoint), and its `run.json`;
-    a ValueError or FileNotFoundError that says what is missing or wrong."""
+def load_run(directory: str | Path, device: str = "auto", tested: bool = False) -> tuple[Algorithm, dict[str, Any]]:
+    """The trained algorithm of a run directory, from its last checkpoint (or, `tested`, from
+    the checkpoint its final test tests, `tested_checkpoint`), and its `run.json`; a
+    ValueError or FileNotFoundError that says what is missing or wrong."""
     device = resolve_device(device)
     info = info_of(Path(directory))
     check_same_robots(info, directory)
-    checkpoint = Path(directory) / "checkpoint.pt"
+    checkpoint = tested_checkpoint(directory) if tested else Path(directory) / "checkpoint.pt"
     algorithm_class = get_algorithm(info["algorithm"])
     factory = training_env_factory(algorithm_class, info["split"], info["task"], info.get("pool", "train"))
     if not checkpoint.is_file():

@@ -218,6 +218,32 @@ def test_a_rebuild_from_fewer_seeds_keeps_the_boards_row_and_says_so(tmp_path):
     assert row["seed_list"] == "0 1 2"
 
 
+def test_a_run_that_tests_its_best_validations_policy_is_another_row_and_its_command_says_so(tmp_path):
+    _fake_run(tmp_path, "last", 0, [0.5])
+    directory = _fake_run(tmp_path, "best", 0, [0.7])
+    run = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**run, "protocol": {"val_robots": 50, "test_policy": "best-val"}}))
+    last, best = sorted(leaderboard_rows(tmp_path), key=lambda row: row["test_policy"] == "best-val")
+    assert (last["test_policy"], best["test_policy"]) == ("last", "best-val")
+    assert "--test-policy" not in last["command"] and "--test-policy best-val --seed 0" in best["command"]
+
+
+def test_a_board_from_before_the_test_policy_column_reads_as_last_and_its_rows_are_rebuilt_in_place(tmp_path):
+    _fake_run(tmp_path / "runs", "hcp-e-seed0", 0, [0.5])
+    (path,) = build(tmp_path / "runs", tmp_path / "boards").values()
+    with path.open(newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    with path.open("w", newline="") as stream:  # the board as written before the column
+        writer = csv.DictWriter(stream, fieldnames=[column for column in COLUMNS if column != "test_policy"])
+        writer.writeheader()
+        writer.writerows([{k: v for k, v in row.items() if k != "test_policy"} for row in rows])
+    (row,) = collected_rows(tmp_path / "boards", "reacher")
+    assert row["test_policy"] == "last"
+    build(tmp_path / "runs", tmp_path / "boards")  # the same run: it replaces the old row, not beside it
+    (row,) = collected_rows(tmp_path / "boards", "reacher")
+    assert row["test_policy"] == "last"
+
+
 def test_rows_sort_by_budget_as_numbers_and_boards_are_readable_by_others(tmp_path):
     for episodes in (10_000, 500):
         directory = _fake_run(tmp_path / "runs", f"hcp-e-{episodes}", 0, [0.5])

@@ -86,7 +86,8 @@ def _arm(info: dict) -> Arm:
 
 def _labels(arms: list[Arm]) -> dict[Arm, str]:
     """Each arm's label: its algorithm, with what tells it from the algorithm's other arms
-    (the task; the preset and budget; the version; the robots' hashes; the config's hash)."""
+    (the task; the preset and budget; the version; the policy tested; the robots' hashes; the
+    config's hash)."""
     labels = {}
     fields_of = {arm: dict(arm) for arm in set(arms)}
     for arm, fields in fields_of.items():
@@ -105,6 +106,8 @@ def _labels(arms: list[Arm]) -> dict[Arm, str]:
             )
         if differ("distribution_version"):
             parts.append(f"version {fields['distribution_version']}")
+        if differ("test_policy"):
+            parts.append(f"tests {fields['test_policy']}")
         if differ("split_sha256", "bank_sha256"):
             parts.append(f"robots {str(fields['split_sha256'])[:7]}/{str(fields['bank_sha256'])[:7]}")
         but_config = {

@@ -216,3 +216,14 @@ def test_runs_of_another_version_or_bank_are_other_lines_as_they_are_other_rows(
     (newer / "run.json").write_text(json.dumps({**info, "distribution_version": "0.2.0", "bank_sha256": "c" * 64}))
     labels = sorted(label for _, _, label in _runs(tmp_path, "reacher-E"))
     assert labels == ["hcp-e (version 0.1.0, robots sssssss/bbbbbbb)", "hcp-e (version 0.2.0, robots sssssss/ccccccc)"]
+
+
+def test_runs_that_test_another_policy_are_other_lines_labelled_with_it(tmp_path):
+    from hcp_bench.plots import _runs
+
+    _fake_run(tmp_path, "last", 0, [0.5])
+    best = _fake_run(tmp_path, "best", 0, [0.5])
+    info = json.loads((best / "run.json").read_text())
+    (best / "run.json").write_text(json.dumps({**info, "protocol": {"val_robots": 50, "test_policy": "best-val"}}))
+    labels = sorted(label for _, _, label in _runs(tmp_path, "reacher-E"))
+    assert labels == ["hcp-e (tests best-val)", "hcp-e (tests last)"]

@@ -10,7 +10,9 @@ from hcp_bench.envs.tasks import TASKS
 from hcp_bench.files import BrokenFile, atomic_path
 from hcp_bench.leaderboard.build import COLUMNS, read_rows
 
-MARKDOWN_COLUMNS = ("split", "pool", "algorithm", "preset", "budget", "seeds", "score", "iqm [95 % CI]", "command")
+MARKDOWN_COLUMNS = ("split", "pool", "algorithm", "preset", "budget", "tests", "seeds", "score", "iqm [95 % CI]")
+MARKDOWN_COLUMNS += ("command",)
+"""`tests`: the policy tested (`test_policy`, `last` or `best-val`)."""
 
 
 def collected_rows(boards: Path, task: str | None = None) -> list[dict[str, str]]:
@@ -67,7 +69,7 @@ def markdown(rows: list[dict[str, str]]) -> str:
     for row in rows:
         budget = f"{row['budget_episodes']} episodes" if row["budget_episodes"] else f"{row['budget_steps']} steps"
         cells = [_cell(row[name]) for name in ("split", "pool", "algorithm", "preset")]
-        cells += [budget, row["seeds"], _score(row), _iqm(row), _code(row["command"])]
+        cells += [budget, _cell(row["test_policy"]), row["seeds"], _score(row), _iqm(row), _code(row["command"])]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

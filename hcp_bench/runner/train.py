@@ -292,6 +292,8 @@ def plan_run(request: RunRequest) -> RunPlan:
     resolved = test_pools_named(request.split, request.sizes.zero_shot_pools)
     if resolved != request.sizes.zero_shot_pools:  # `held-out` named
         request = dataclasses.replace(request, protocol=request.sizes.with_changes(zero_shot_pools=resolved))
+    if not algorithm_class.learns and request.sizes.test_policy != "last":  # it has one policy: one row
+        request = dataclasses.replace(request, protocol=request.sizes.with_changes(test_policy="last"))
     task = split_task(request.split, request.task)
     check_family(algorithm_class, task)
     check_trial_sizes(request.split, request.sizes)
@@ -479,7 +481,8 @@ def file_sha256(path: Path) -> str:
 BEST_CHECKPOINT = "best.pt"
 """Under `test_policy` `best-val`: the checkpoint of the best validation row so far."""
 BEST_RECORD = "best.json"
-"""The row whose checkpoint `BEST_CHECKPOINT` is (`row`, counted from 1, and its fields)."""
+"""The row whose checkpoint `BEST_CHECKPOINT` is (`row`, counted from 1, and its fields), and
+the checkpoint's `checkpoint_sha256`."""
 
 
 def best_row(rows: Sequence[dict]) -> int | None:
@@ -517,35 +520,39 @@ def keep_best(algorithm: Algorithm, directory: Path, rows: Sequence[dict]) -> No
             os.link(source, temporary)
         except OSError:
             shutil.copyfile(source, temporary)
-    write_json(directory / BEST_RECORD, {"row": len(rows), **{key: str(value) for key, value in rows[-1].items()}})
+    write_json(directory / BEST_RECORD, {**_best_record(rows, len(rows) - 1), "checkpoint_sha256": file_sha256(target)})
 
 
-def check_best(directory: Path, rows: Sequence[dict]) -> None:
-    """A BrokenFile where `best.pt` is not the checkpoint of the best of the `rows` a resume
-    keeps. Where the best is the last row, `best.pt` may lag it (a kill between its checkpoint
-    and `keep_best`): the resume links it again (`continue_run`)."""
+def _best_record(rows: Sequence[dict], index: int) -> dict[str, str | int]:
+    """What `best.json` says of row `index`: its number (from 1) and its fields, as text."""
+    return {"row": index + 1, **{key: str(value) for key, value in rows[index].items()}}
+
+
+def check_best(directory: Path, rows: Sequence[dict], *, last_may_lag: bool = True) -> None:
+    """A BrokenFile where `best.pt` is not the checkpoint of the best of `rows` (`best.json`
+    names another row, or `best.pt` is not the file it names). With `last_may_lag` (a resume,
+    before it writes), a best that is the last row passes: `best.pt` may lag it (a kill between
+    its checkpoint and `keep_best`), and the resume links it again (`continue_run`)."""
     index = best_row(rows)
-    if index is None or index == len(rows) - 1:
+    if index is None or (last_may_lag and index == len(rows) - 1):
         return
-    path = directory / BEST_RECORD
-    record = read_json(path, {"row"}) if path.is_file() else None
-    expected = {"row": index + 1, **{key: str(value) for key, value in rows[index].items()}}
-    if record != expected or not (directory / BEST_CHECKPOINT).is_file():
+    path, checkpoint = directory / BEST_RECORD, directory / BEST_CHECKPOINT
+    record = read_json(path, {"row"}) if path.is_file() else {}
+    sha256 = record.pop("checkpoint_sha256", None)
+    same_file = checkpoint.is_file() and sha256 == file_sha256(checkpoint)
+    if record != _best_record(rows, index) or not same_file:
+        state = "is missing" if not checkpoint.is_file() else "is the file it names" if same_file else "is another file"
         raise BrokenFile(
-            f"{directory}: {BEST_CHECKPOINT} and {BEST_RECORD} should hold row {index + 1} of progress.csv, its "
-            f"best validation ({BEST_RECORD} holds {record}): the best checkpoint is lost; start the run again"
+            f"{directory}: {BEST_CHECKPOINT} should be the checkpoint of row {index + 1} of progress.csv, its best "
+            f"validation ({BEST_RECORD} names row {record.get('row')}, and {BEST_CHECKPOINT} {state}): the best "
+            "checkpoint is lost; start the run again"
         )
 
 
 def load_best(plan: RunPlan, directory: Path) -> Algorithm:
-    """The algorithm as `best.pt` holds it, checked against `best.json`'s counts."""
+    """The algorithm as `best.pt` holds it: the file `best.json` names (`check_best`)."""
     factory = training_env_factory(plan.algorithm_class, plan.request.split, plan.task)
-    best = plan.algorithm_class.load(directory / BEST_CHECKPOINT, factory, device=resolve_device(plan.request.device))
-    record = read_json(directory / BEST_RECORD, {"row"})
-    differ = {unit: value for unit, value in _counts(best).items() if str(value) != str(record.get(unit))}
-    if differ:
-        raise BrokenFile(f"{directory / BEST_CHECKPOINT} holds the policy at {differ}, not {BEST_RECORD}'s row")
-    return best
+    return plan.algorithm_class.load(directory / BEST_CHECKPOINT, factory, device=resolve_device(plan.request.device))
 
 
 def tested_checkpoint(directory: str | Path) -> Path:
@@ -713,6 +720,9 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         save_checkpoint(algorithm, directory, unit, done)
     policy = algorithm  # the one the final test tests
     if sizes.test_policy == "best-val" and algorithm.learns:
+        check_best(directory, rows, last_may_lag=False)  # best.pt is the best row's checkpoint
+        if hasattr(algorithm, "close"):  # PPO's actor processes: the trained policy acts no more
+            algorithm.close()
         policy = load_best(plan, directory)
         report(f"testing the best validation's policy ({BEST_CHECKPOINT}: {_counts_text(_counts(policy))})")
     pools = pools_to_test(request.split)

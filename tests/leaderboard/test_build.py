@@ -134,7 +134,8 @@ def test_export_writes_csv_or_markdown_and_names_a_missing_board(tmp_path, capsy
     markdown_path = tmp_path / "board.md"
     argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards"), "--csv", str(markdown_path)]
     assert main([*argv, "--format", "md", "--task", "reacher"]) == 0
-    assert "| reacher-E | test:E | hcp-e | cpu | 100 episodes | 1 | 50.0 +- 25.0 % |" in markdown_path.read_text()
+    line = "| reacher-E | test:E | hcp-e | cpu | 100 episodes | last | 1 | 50.0 +- 25.0 % |"
+    assert line in markdown_path.read_text()
     capsys.readouterr()
     assert main([*argv, "--task", "hopper"]) == 2
     assert "no leaderboard for task 'hopper'" in capsys.readouterr().err
@@ -360,7 +361,7 @@ def test_markdown_keeps_one_row_per_line_whatever_the_command_holds(tmp_path):
     command = "hcp-bench run --set 'note=a|b' --set 'tag=x\ny' --set 'name=`q`'"
     header, rule, line = markdown([{**row, "command": command}]).splitlines()
     cells = [cell for cell in re.split(r"(?<!\\)\|", line)[1:-1]]
-    assert len(cells) == len(header.split("|")) - 2 == 9
+    assert len(cells) == len(header.split("|")) - 2 == 10
     assert cells[-1].strip() == "``hcp-bench run --set 'note=a\\|b' --set 'tag=x\\ny' --set 'name=`q`'``"
 
 

@@ -111,11 +111,29 @@ def test_a_best_checkpoint_that_is_not_the_best_rows_is_one_line_on_resume(tmp_p
     assert main([*RUN[:5], "--episodes", "10", *RUN[7:], "--out", str(tmp_path)]) == 0
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
     (directory / "evaluation.json").unlink()  # as if stopped in its final test
-    (directory / "best.json").write_text(json.dumps({"row": 2, **_progress(directory)[1]}))
-    capsys.readouterr()
-    assert main(["run", "--resume", str(directory)]) == 2
-    error = capsys.readouterr().err.strip()
-    assert "should hold row 1 of progress.csv" in error and len(error.splitlines()) == 1
+    record = json.loads((directory / "best.json").read_text())
+    assert record["row"] == 1
+    for wrong, said in (
+        ({**record, "row": 2, **_progress(directory)[1]}, "names row 2, and best.pt is the file it names"),
+        (record, "names row 1, and best.pt is another file"),
+    ):
+        (directory / "best.json").write_text(json.dumps(wrong))
+        if wrong is record:  # the row is right, the file is not
+            (directory / "best.pt").unlink()
+            (directory / "best.pt").write_bytes((directory / "checkpoint.pt").read_bytes())
+        capsys.readouterr()
+        assert main(["run", "--resume", str(directory)]) == 2
+        error = capsys.readouterr().err.strip()
+        assert "should be the checkpoint of row 1 of progress.csv" in error and said in error
+        assert len(error.splitlines()) == 1
+
+
+def test_an_algorithm_that_learns_nothing_has_one_policy_and_records_last(tmp_path):
+    argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--test-policy", "best-val"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    directory = tmp_path / "zero-action-reacher-E-seed0"
+    assert json.loads((directory / "run.json").read_text())["protocol"]["test_policy"] == "last"  # one board row
+    assert main(["eval", "--run", str(directory), "--pool", "test:E"]) == 0
 
 
 def test_the_command_line_offers_the_runners_test_policies():

@@ -1,4 +1,5 @@
-"""`hcp-bench finetune`: a trained run's policy trained further on new robots (a test pool),
+"""`hcp-bench finetune`: a trained run's policy (the one its final test tests: `best.pt` under
+`--test-policy best-val`, else the last checkpoint) trained further on new robots (a test pool),
 beside the same algorithm trained from scratch on them for the same budget (SEED, abstract:
 fine-tuning HCP-E on a held-out type needs far fewer episodes than starting over).
 
@@ -8,7 +9,7 @@ robots of the same pool (the first in its frozen order; reset seeds from `SCORE_
 those of the final test). The finetuning directory `RUN/finetune/POOL/` (`test:E` is written
 `test-E`) holds:
 - `finetune.json`: the source run, pool, budget, schedule, and where the trained policy's
-  counters stood when fine-tuning began;
+  counters stood when fine-tuning began, with the checkpoint it began from and its SHA-256;
 - `pretrained/` and `scratch/`: each a `progress.csv` (episodes and env steps since the arm
   began, wall seconds, the score and its metric) and the `checkpoint.pt` of its last row.
 
@@ -49,6 +50,7 @@ from hcp_bench.runner.train import (
     resolve_device,
     save_checkpoint,
     test_pools_named,
+    tested_checkpoint,
     train_chunk,
     training_env_factory,
     write_json,
@@ -127,9 +129,9 @@ def prepare_finetune(request: FinetuneRequest) -> FinetunePlan:
     algorithm_class = get_algorithm(info["algorithm"])
     if not algorithm_class.learns:
         raise ValueError(f"{info['algorithm']} does not learn: there is nothing to fine-tune")
-    checkpoint = Path(request.run) / "checkpoint.pt"
+    checkpoint = tested_checkpoint(request.run)  # best.pt where the run tests its best validation's policy
     if not checkpoint.is_file():
-        raise FileNotFoundError(f"{request.run} has no checkpoint.pt to fine-tune")
+        raise FileNotFoundError(f"{request.run} has no {checkpoint.name} to fine-tune")
     every = request.every if request.every is not None else max(1, request.budget // 10)
     robots = request.robots if request.robots is not None else int(info.get("protocol", {}).get("val_robots", 50))
     if every < 1 or robots < 1:
@@ -187,7 +189,7 @@ def run_finetune(plan: FinetunePlan, report: Callable[[str], None] = print) -> P
         if arm in plan.arms:
             algorithm = plan.arms.pop(arm)  # not kept once its arm is done
         elif arm == "pretrained":
-            checkpoint = Path(request.run) / "checkpoint.pt"
+            checkpoint = tested_checkpoint(request.run)
             algorithm = plan.pretrained or _load_onto_pool(algorithm_class, checkpoint, factory, device)
         else:
             algorithm = fresh()
@@ -228,7 +230,8 @@ def _plan(directory: Path, info: dict, request: FinetuneRequest, schedule: dict,
         "seed": info["seed"],
         "schedule": schedule,
         "start": {unit: counted(pretrained, unit) or 0 for unit in ("episodes", "steps")},
-        "checkpoint_sha256": file_sha256(Path(request.run) / "checkpoint.pt"),
+        "checkpoint": tested_checkpoint(request.run).name,
+        "checkpoint_sha256": file_sha256(tested_checkpoint(request.run)),
         "score_seed": SCORE_SEED,
         "git_commit": git_commit(),
         "command": " ".join(sys.argv),

@@ -106,6 +106,16 @@ def test_a_kill_between_the_best_rows_checkpoint_and_its_link_is_mended_on_resum
     assert json.loads((directory / "evaluation.json").read_text())["tested_counts"]["episodes"] == 10
 
 
+def test_fine_tuning_goes_on_from_the_policy_the_run_tests(tmp_path, scripted_validation):
+    scripted_validation.update({5: 0.6, 10: 0.2})
+    assert main([*RUN[:5], "--episodes", "10", *RUN[7:], "--out", str(tmp_path)]) == 0
+    run = tmp_path / "ddpg-her-reacher-E-seed0"
+    argv = ["finetune", "--run", str(run), "--pool", "test:E", "--episodes", "1", "--robots", "1", "--no-scratch"]
+    assert main(argv) == 0
+    plan = json.loads((run / "finetune" / "test-E" / "finetune.json").read_text())
+    assert plan["start"]["episodes"] == 5 and plan["checkpoint"] == "best.pt"  # row 1's policy, not the last
+
+
 def test_a_best_checkpoint_that_is_not_the_best_rows_is_one_line_on_resume(tmp_path, scripted_validation, capsys):
     scripted_validation.update({5: 0.6, 10: 0.2, 15: 0.4})
     assert main([*RUN[:5], "--episodes", "10", *RUN[7:], "--out", str(tmp_path)]) == 0

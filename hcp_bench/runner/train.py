@@ -677,6 +677,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             report(f"{unit} {count}/{target}{scored}  {wall / 60:.1f} min, about {left / 60:.1f} min left")
 
     checkpointed = (directory / "checkpoint.pt").exists()  # at `done`, where the run resumes
+    best_kept = sizes.test_policy == "best-val"
     while algorithm.learns and done < target:
         done = train_chunk(algorithm, unit, min(every, target - done), done, on_progress)
         validation, *zero_shot = [
@@ -706,13 +707,14 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         )
         write_progress(directory, rows, sizes.progress_fields())
         save_checkpoint(algorithm, directory, unit, done)
-        if sizes.test_policy == "best-val":
+        if best_kept:
             keep_best(algorithm, directory, rows)
         checkpointed = True
         left = wall / max(done, 1) * max(target - done, 0)
         zero_shot_text = "".join(f"  {r.pool} {_score(r)}" for r in zero_shot)
+        best = f" (best so far: {BEST_CHECKPOINT})" if best_kept and best_row(rows) == len(rows) - 1 else ""
         report(
-            f"{unit} {done}/{target}  val {validation.metric} {_score(validation)}{zero_shot_text}  "
+            f"{unit} {done}/{target}  val {validation.metric} {_score(validation)}{best}{zero_shot_text}  "
             f"{wall / 60:.1f} min, about {left / 60:.1f} min left"
         )
     progress_bar.close()

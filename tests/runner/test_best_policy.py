@@ -52,9 +52,11 @@ def _progress(directory):
         return list(csv.DictReader(stream))
 
 
-def test_the_final_test_tests_the_best_validations_checkpoint(tmp_path, scripted_validation):
+def test_the_final_test_tests_the_best_validations_checkpoint(tmp_path, scripted_validation, capsys):
     scripted_validation.update({5: 0.2, 10: 0.6, 15: 0.4})
-    assert main([*RUN, "--out", str(tmp_path)]) == 0
+    assert main([*RUN, "--quiet", "--out", str(tmp_path)]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if " val success " in line]  # a row's line
+    assert ["best so far" in line for line in lines] == [True, True, False]  # the rows of 0.2, 0.6 and 0.4
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
     assert json.loads((directory / "best.json").read_text())["row"] == 2
     finished = json.loads((directory / "evaluation.json").read_text())

@@ -2,9 +2,9 @@
 
 A run directory counts once it has `evaluation.json` (written by `hcp-bench run` when its
 training and final test are done). Runs are grouped by (task, split, test pool, algorithm,
-its distribution's version, preset, budget, config, the test's trials and robots, the policy it
-tests, split and bank hashes); each group is one row (`COLUMNS`, documented in docs/leaderboards.md), and a
-seed may appear in it once (`DuplicateSeed`):
+its distribution's version, preset, budget, config, the test's trials and robots, the policy
+it tests, split and bank hashes); each group is one row (`COLUMNS`, documented in
+docs/leaderboards.md), and a seed may appear in it once (`DuplicateSeed`):
 
 - `mean`, `std`: over every trial of every seed (success rates, or returns on the hopper),
   as the paper reports a single model's 10 trials;

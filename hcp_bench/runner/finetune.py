@@ -221,6 +221,7 @@ def _plan(directory: Path, info: dict, request: FinetuneRequest, schedule: dict,
                 "continue it with the same budget and schedule, or remove it"
             )
         return plan
+    checkpoint = tested_checkpoint(request.run)
     plan = {
         "run": str(request.run),
         "algorithm": info["algorithm"],
@@ -230,8 +231,8 @@ def _plan(directory: Path, info: dict, request: FinetuneRequest, schedule: dict,
         "seed": info["seed"],
         "schedule": schedule,
         "start": {unit: counted(pretrained, unit) or 0 for unit in ("episodes", "steps")},
-        "checkpoint": tested_checkpoint(request.run).name,
-        "checkpoint_sha256": file_sha256(tested_checkpoint(request.run)),
+        "checkpoint": checkpoint.name,
+        "checkpoint_sha256": file_sha256(checkpoint),
         "score_seed": SCORE_SEED,
         "git_commit": git_commit(),
         "command": " ".join(sys.argv),

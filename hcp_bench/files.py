@@ -45,15 +45,32 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
             os.remove(temporary)
 
 
-def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:
+def remove_stale_temporaries(folder: str | os.PathLike, older_than: float | None = None) -> list[Path]:
     """Removes the temporary files `atomic_path` left in `folder` (not below it) when its
     process was killed mid-write (a checkpoint's can be hundreds of MB); the removed paths.
-    Only for a folder no other process is writing to: a live write's file would go too."""
+    Without `older_than`, only for a folder no other process is writing to: a live write's file
+    would go too. With it, only files not modified for `older_than` seconds: for a folder that
+    others write small files to (`OUT/.reused-results/`, whose writes take milliseconds)."""
+    import time
+
     found = Path(folder).glob(f".*{TEMPORARY_SUFFIX}")  # nothing where the folder is not there
     stale = [path for path in found if _TEMPORARY.fullmatch(path.name) and path.is_file()]
+    if older_than is not None:
+        now = time.time()
+        stale = [path for path in stale if now - _modified(path) > older_than]
     for path in stale:
         path.unlink(missing_ok=True)
     return stale
+
+
+def _modified(path: Path) -> float:
+    """`path`'s modification time; now where another process removed it meanwhile."""
+    import time
+
+    try:
+        return path.stat().st_mtime
+    except FileNotFoundError:
+        return time.time()
 
 
 def _sync(path: str | os.PathLike, flags: int) -> None:

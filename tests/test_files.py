@@ -67,6 +67,17 @@ def test_a_write_killed_mid_block_leaves_a_temporary_that_names_its_file_and_is_
     assert below.exists()
 
 
+def test_with_an_age_only_temporaries_left_that_long_ago_are_removed(tmp_path):
+    import os
+    import time
+
+    (old,) = killed_mid_write(tmp_path / "a.json")
+    (recent,) = killed_mid_write(tmp_path / "b.json")
+    os.utime(old, (time.time() - 7200, time.time() - 7200))
+    assert remove_stale_temporaries(tmp_path, older_than=3600) == [old]
+    assert recent.exists()
+
+
 def test_the_new_file_reaches_the_disk_before_it_replaces_the_old_and_the_rename_after(tmp_path, monkeypatch):
     """So that a machine going down mid-run leaves the old file or the new one, not an empty
     one (a rename can reach the disk before the data it names)."""

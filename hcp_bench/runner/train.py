@@ -769,6 +769,9 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
 
 REUSED_RESULTS = ".reused-results"
 """The folder, beside the run directories, of the test results that other splits may reuse."""
+STALE_SHARED_SECONDS = 3600.0
+"""A temporary this old in `REUSED_RESULTS` is a killed write's (a live one, of a small JSON
+file, takes milliseconds): removed before each write there."""
 
 TESTED = "tested"
 """The folder, in a run directory, of its final test's finished pools (kept across a resume)."""
@@ -835,6 +838,7 @@ def tested(
             algorithm, request.split, pool, task, trials=sizes.test_trials, robots=sizes.test_robots, progress=progress
         )
     if store is not None:
+        remove_stale_temporaries(store.parent, older_than=STALE_SHARED_SECONDS)  # other runs' kills
         write_json(store, result.to_dict())
     return _kept(own, result, tested_policy, reused=False), False
 

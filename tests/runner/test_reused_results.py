@@ -107,3 +107,19 @@ def test_a_resumed_reference_row_says_it_goes_on_with_its_final_test(tmp_path, c
     assert main(["run", "--resume", str(directory)]) == 0
     out = capsys.readouterr().out
     assert f"resuming {directory} at its final test (it trains nothing)" in out and "?" not in out
+
+
+def test_a_killed_writes_temporary_among_the_shared_results_is_removed_once_it_is_old(tmp_path, monkeypatch):
+    """Other runs write there at any time, so only a temporary left an hour ago is a kill's."""
+    import os
+    import time
+
+    from tests.test_files import killed_mid_write
+
+    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
+    shared = tmp_path / REUSED_RESULTS
+    (old,) = killed_mid_write(shared / "old.json")
+    (recent,) = killed_mid_write(shared / "recent.json")  # as a live write of another run
+    os.utime(old, (time.time() - 7200, time.time() - 7200))
+    run_training(RunRequest(algorithm="zero-action", split="reacher-E", out=tmp_path), report=lambda line: None)
+    assert not old.exists() and recent.exists()

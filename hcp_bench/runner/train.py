@@ -66,7 +66,8 @@ success at 3,000 episodes, about 2.5 s an episode, with an earlier `cpu` and the
 position in its input, and 2-16 % to 6,000 episodes with today's at the authors' input; PPO
 reached a return of 1,500 on the nominal hopper within 150 k steps, and 1 M steps is issue
 11's budget). `paper`: none; the
-paper gives no training length and the authors' code trains until it is stopped, so a
+paper gives no training length and the authors' code trains until it is stopped (its
+`--num_iters` defaults to 500,000 episodes, or PPO rollouts), so a
 `paper` run names its budget."""
 
 REFERENCE_BUDGET = Budget(episodes=10)

@@ -225,13 +225,16 @@ def _eval(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import load_split
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
     from hcp_bench.runner.evaluation import check_evaluation, evaluation_env
-    from hcp_bench.runner.train import HELD_OUT, check_family, split_task
+    from hcp_bench.runner.train import HELD_OUT, check_family, split_task, tested_checkpoint
 
+    tested = {}  # the checkpoint tested, for a trained run
     with reading_user_input():  # unknown algorithm or split, a missing or broken run directory
         if args.run_dir is not None:
             if args.algo_seed != 0:
                 raise ValueError("--algo-seed is for a row built here: a trained run acts as its checkpoint says")
             algorithm, info = load_run(args.run_dir, device=args.device, tested=True)
+            counts = {unit: getattr(algorithm, unit) for unit in ("episodes", "steps") if hasattr(algorithm, unit)}
+            tested = {"checkpoint": str(tested_checkpoint(args.run_dir)), **counts}
             if args.algo is not None and args.algo != info["algorithm"]:
                 raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
             split = args.split or info["split"]
@@ -256,6 +259,8 @@ def _eval(args: argparse.Namespace) -> None:
         for pool in pools:
             check_evaluation(split, pool, args.trials, args.robots, args.hopper_steps)
     results = []  # what fails from here on is not the user's
+    if tested and not (args.json or args.quiet):
+        print(f"testing {', '.join(f'{key} {value}' for key, value in tested.items())}", file=sys.stderr, flush=True)
     for pool in pools:
         with _episode_progress(pool, args.trials * args.robots, quiet=args.json or args.quiet) as progress:
             result = evaluate_pool(
@@ -273,7 +278,9 @@ def _eval(args: argparse.Namespace) -> None:
         if not args.json:
             print(result.summary(), flush=True)
     if args.json:
-        print(json.dumps({"algorithm": algorithm.name, "results": [r.to_dict() for r in results]}, indent=2))
+        tested_json = {"tested": tested} if tested else {}  # which checkpoint of a run, at which counts
+        data = {"algorithm": algorithm.name, **tested_json, "results": [r.to_dict() for r in results]}
+        print(json.dumps(data, indent=2))
 
 
 @contextmanager

@@ -65,6 +65,10 @@ def test_the_final_test_tests_the_best_validations_checkpoint(tmp_path, scripted
     for kept in (directory / "tested").glob("*.json"):
         assert json.loads(kept.read_text())["policy"]["counts"] == {"episodes": 10, "steps": 2000}
     assert load_run(directory, tested=True)[0].episodes == 10  # what `eval --run` tests
+    capsys.readouterr()
+    assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "2", "--json"]) == 0
+    tested = json.loads(capsys.readouterr().out)["tested"]
+    assert tested["checkpoint"] == str(directory / "best.pt") and tested["episodes"] == 10
     assert load_run(directory)[0].episodes == 15  # what a resume or fine-tuning goes on from
     assert json.loads((directory / "run.json").read_text())["protocol"]["test_policy"] == "best-val"
 
@@ -145,7 +149,7 @@ def test_an_algorithm_that_learns_nothing_has_one_policy_and_records_last(tmp_pa
     assert main([*argv, "--out", str(tmp_path)]) == 0
     directory = tmp_path / "zero-action-reacher-E-seed0"
     assert json.loads((directory / "run.json").read_text())["protocol"]["test_policy"] == "last"  # one board row
-    assert main(["eval", "--run", str(directory), "--pool", "test:E"]) == 0
+    assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "2"]) == 0
 
 
 def test_the_command_line_offers_the_runners_test_policies():

@@ -62,14 +62,14 @@ def test_the_final_test_tests_the_best_validations_checkpoint(tmp_path, scripted
     finished = json.loads((directory / "evaluation.json").read_text())
     assert finished["test_policy"] == "best-val" and finished["episodes"] == 15
     assert finished["tested_counts"] == {"episodes": 10, "steps": 2000}  # row 2's policy, not the last
-    for kept in (directory / "tested").glob("*.json"):
-        assert json.loads(kept.read_text())["policy"]["counts"] == {"episodes": 10, "steps": 2000}
+    kept = sorted((directory / "tested").glob("*.json"))
+    assert len(kept) == 9 and all(json.loads(k.read_text())["policy"]["counts"]["episodes"] == 10 for k in kept)
     assert load_run(directory, tested=True)[0].episodes == 10  # what `eval --run` tests
     capsys.readouterr()
     assert main(["eval", "--run", str(directory), "--pool", "test:E", "--trials", "1", "--robots", "2", "--json"]) == 0
     tested = json.loads(capsys.readouterr().out)["tested"]
     assert tested["checkpoint"] == str(directory / "best.pt") and tested["episodes"] == 10
-    assert load_run(directory)[0].episodes == 15  # what a resume or fine-tuning goes on from
+    assert load_run(directory)[0].episodes == 15  # what a resume goes on from
     assert json.loads((directory / "run.json").read_text())["protocol"]["test_policy"] == "best-val"
 
 

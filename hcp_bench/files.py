@@ -7,6 +7,7 @@ import json
 import os
 import re
 import tempfile
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -51,8 +52,6 @@ def remove_stale_temporaries(folder: str | os.PathLike, older_than: float | None
     Without `older_than`, only for a folder no other process is writing to: a live write's file
     would go too. With it, only files not modified for `older_than` seconds: for a folder that
     others write small files to (`OUT/.reused-results/`, whose writes take milliseconds)."""
-    import time
-
     found = Path(folder).glob(f".*{TEMPORARY_SUFFIX}")  # nothing where the folder is not there
     stale = [path for path in found if _TEMPORARY.fullmatch(path.name) and path.is_file()]
     if older_than is not None:
@@ -65,8 +64,6 @@ def remove_stale_temporaries(folder: str | os.PathLike, older_than: float | None
 
 def _modified(path: Path) -> float:
     """`path`'s modification time; now where another process removed it meanwhile."""
-    import time
-
     try:
         return path.stat().st_mtime
     except FileNotFoundError:

@@ -225,7 +225,7 @@ def _eval(args: argparse.Namespace) -> None:
     from hcp_bench.robots.splits import load_split
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
     from hcp_bench.runner.evaluation import check_evaluation, evaluation_env
-    from hcp_bench.runner.train import HELD_OUT, check_family, counted, split_task, tested_checkpoint
+    from hcp_bench.runner.train import HELD_OUT, check_family, counts_of, split_task, tested_checkpoint
 
     tested = {}  # the checkpoint tested, for a trained run
     with reading_user_input():  # unknown algorithm or split, a missing or broken run directory
@@ -233,8 +233,7 @@ def _eval(args: argparse.Namespace) -> None:
             if args.algo_seed != 0:
                 raise ValueError("--algo-seed is for a row built here: a trained run acts as its checkpoint says")
             algorithm, info = load_run(args.run_dir, device=args.device, tested=True)
-            counts = {unit: count for unit in ("episodes", "steps") if (count := counted(algorithm, unit)) is not None}
-            tested = {"checkpoint": str(tested_checkpoint(args.run_dir)), **counts}
+            tested = {"checkpoint": str(tested_checkpoint(args.run_dir)), **counts_of(algorithm)}
             if args.algo is not None and args.algo != info["algorithm"]:
                 raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
             split = args.split or info["split"]

@@ -212,7 +212,7 @@ def run_key_fields(run: dict[str, Any]) -> dict[str, Any]:
         "budget_episodes": budget.get("episodes"),
         "budget_steps": budget.get("steps"),
         "config_sha256": config_sha256(run.get("config", {})),
-        "test_policy": (run.get("protocol") or {}).get("test_policy", "last"),
+        "test_policy": (run.get("protocol") or {}).get("test_policy", KEY_DEFAULTS["test_policy"]),
         "split_sha256": run.get("split_sha256"),
         "bank_sha256": run.get("bank_sha256"),
     }
@@ -419,7 +419,9 @@ def _key(row: dict[str, Any]) -> tuple:
 
 
 KEY_DEFAULTS = {"test_policy": "last"}
-"""What a key column added since means in a board written before it: every row then tested its last policy."""
+"""What a key column added since means in a board written before it, and in a run recorded
+before it: every row then tested its last policy (the runner's `DEFAULT_TEST_POLICY`, not
+imported: reading boards needs no torch)."""
 
 
 def _seeds(row: dict[str, Any]) -> list[str]:

@@ -124,6 +124,14 @@ def holding_run(directory: Path):
             _HELD_LOCKS.discard(handle)
 
 
+TEST_POLICIES = ("last", "best-val")
+"""`Protocol.test_policy`'s choices."""
+
+DEFAULT_TEST_POLICY = TEST_POLICIES[0]
+"""The policy a run tests unless told otherwise, and the one a run recorded before
+`test_policy` existed tested: the last."""
+
+
 @dataclass(frozen=True, kw_only=True)
 class Protocol:
     """How often and on how many robots a run is validated, and how it is tested at the end."""
@@ -136,7 +144,7 @@ class Protocol:
     zero_shot_pools: tuple[str, ...] = ()
     """Test pools scored beside `val` at every row (on `val_robots` robots each): the paper's
     zero-shot curves. Held out still: a curve to report, not a signal to tune or stop on."""
-    test_policy: str = "last"
+    test_policy: str = DEFAULT_TEST_POLICY
     """Which policy the final test tests (`TEST_POLICIES`): `last`, the one at the end of the
     budget, or `best-val`, the checkpoint of the best validation row (`best_row`), as the
     authors test their `model_best.pth`. Chosen on `val` (the training types' unseen robots),
@@ -154,10 +162,6 @@ class Protocol:
     def progress_fields(self) -> tuple[str, ...]:
         """The columns of `progress.csv` under this protocol."""
         return PROGRESS_FIELDS + tuple(zero_shot_column(pool) for pool in self.zero_shot_pools)
-
-
-TEST_POLICIES = ("last", "best-val")
-"""`Protocol.test_policy`'s choices."""
 
 
 HELD_OUT = "held-out"
@@ -294,8 +298,8 @@ def plan_run(request: RunRequest) -> RunPlan:
     resolved = test_pools_named(request.split, request.sizes.zero_shot_pools)
     if resolved != request.sizes.zero_shot_pools:  # `held-out` named
         request = dataclasses.replace(request, protocol=request.sizes.with_changes(zero_shot_pools=resolved))
-    if not algorithm_class.learns and request.sizes.test_policy != "last":  # it has one policy: one row
-        request = dataclasses.replace(request, protocol=request.sizes.with_changes(test_policy="last"))
+    if not algorithm_class.learns and request.sizes.test_policy != DEFAULT_TEST_POLICY:  # one policy: one row
+        request = dataclasses.replace(request, protocol=request.sizes.with_changes(test_policy=DEFAULT_TEST_POLICY))
     task = split_task(request.split, request.task)
     check_family(algorithm_class, task)
     check_trial_sizes(request.split, request.sizes)
@@ -422,7 +426,7 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
         config = _run_config(plan.algorithm_class, info, directory)  # as it was made, not as today's preset
         config = plan.config if config is None else config
         algorithm = construct(plan.algorithm_class, config, factory, seed=plan.request.seed, device=device)
-    counts = _counts(algorithm) or recorded_count(directory)
+    counts = counts_of(algorithm) or recorded_count(directory)
     fields = plan.request.sizes.progress_fields()
     rows = [row for row in read_progress(directory, fields) if all(int(row[k]) <= v for k, v in counts.items())]
     if plan.algorithm_class.learns and not (directory / "checkpoint.pt").exists():
@@ -562,7 +566,7 @@ def tested_checkpoint(directory: str | Path) -> Path:
     (a FileNotFoundError before its first row), else `checkpoint.pt`."""
     directory = Path(directory)
     protocol = info_of(directory).get("protocol") or {}
-    if protocol.get("test_policy", "last") != "best-val":
+    if protocol.get("test_policy", DEFAULT_TEST_POLICY) != "best-val":
         return directory / "checkpoint.pt"
     if not (directory / BEST_CHECKPOINT).is_file():
         raise FileNotFoundError(f"{directory} tests its best validation's policy, and has no {BEST_CHECKPOINT} yet")
@@ -578,7 +582,7 @@ def _remove_stale_writes(directory: Path) -> None:
 
 def continue_run(run: Reopened, report: Callable[[str], None] = print, bar: bool = False) -> Path:
     """Trains a reopened run on to its budget and tests it; its directory."""
-    counts = _counts(run.algorithm)
+    counts = counts_of(run.algorithm)
     with holding_run(run.directory):
         changed = run.files is not None and _files_now(run.directory) != run.files
         if changed or (run.directory / "evaluation.json").exists():
@@ -728,7 +732,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         if hasattr(algorithm, "close"):  # PPO's actor processes: the trained policy acts no more
             algorithm.close()
         policy = load_best(plan, directory)
-        report(f"testing the best validation's policy ({BEST_CHECKPOINT}: {_counts_text(_counts(policy))})")
+        report(f"testing the best validation's policy ({BEST_CHECKPOINT}: {_counts_text(counts_of(policy))})")
     pools = pools_to_test(request.split)
     stored = {pool: stored_result(policy, request, plan.task, pool, directory) for pool in pools}
     to_run = [pool for pool in pools if stored[pool] is None]  # for the time left
@@ -756,7 +760,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             "steps": trained("steps"),
             "training_seconds": training_seconds,
             "test_policy": sizes.test_policy,
-            "tested_counts": _counts(policy),
+            "tested_counts": counts_of(policy),
             "finished_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "results": [r.to_dict() for r in results],
             "reused_pools": [result.pool for result, reused in tests if reused],
@@ -881,7 +885,7 @@ def _own_result_path(directory, pool: str) -> Path | None:
 
 def _tested_policy(algorithm: Algorithm, request: RunRequest) -> dict[str, Any]:
     """What a run's `tested/` file names: the policy's counts and the protocol's size."""
-    return {"counts": _counts(algorithm), "trials": request.sizes.test_trials, "robots": request.sizes.test_robots}
+    return {"counts": counts_of(algorithm), "trials": request.sizes.test_trials, "robots": request.sizes.test_robots}
 
 
 def _after(pool: str, to_run: list[str]) -> int:
@@ -901,7 +905,7 @@ def _kept(path: Path | None, result, policy: dict[str, Any], reused: bool):
     return result
 
 
-def _counts(algorithm: Algorithm) -> dict[str, int]:
+def counts_of(algorithm: Algorithm) -> dict[str, int]:
     """The algorithm's episodes and steps, as far as it counts them: which policy was tested."""
     return {unit: value for unit in ("episodes", "steps") if (value := counted(algorithm, unit)) is not None}
 
@@ -1025,7 +1029,7 @@ def _protocol_problems(protocol: Any) -> list[str]:
     pools = protocol.get("zero_shot_pools", [])
     if not isinstance(pools, list) or not all(isinstance(pool, str) for pool in pools):
         problems.append(f"protocol zero_shot_pools {pools!r} is not a list of pool names")
-    if protocol.get("test_policy", "last") not in TEST_POLICIES:
+    if protocol.get("test_policy", DEFAULT_TEST_POLICY) not in TEST_POLICIES:
         problems.append(f"protocol test_policy {protocol['test_policy']!r} is not one of {list(TEST_POLICIES)}")
     return problems
 

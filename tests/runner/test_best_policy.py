@@ -8,8 +8,9 @@ import os
 import pytest
 
 from hcp_bench.cli import TEST_POLICY_CHOICES, main
+from hcp_bench.leaderboard.build import KEY_DEFAULTS
 from hcp_bench.runner import evaluation, train
-from hcp_bench.runner.train import TEST_POLICIES, best_row, load_run
+from hcp_bench.runner.train import DEFAULT_TEST_POLICY, TEST_POLICIES, best_row, load_run
 
 RUN = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "15", "--test-policy", "best-val"]
 """Three rows (every 5 episodes under `smoke`)."""
@@ -154,6 +155,11 @@ def test_an_algorithm_that_learns_nothing_has_one_policy_and_records_last(tmp_pa
 
 def test_the_command_line_offers_the_runners_test_policies():
     assert TEST_POLICY_CHOICES == TEST_POLICIES
+
+
+def test_a_board_reads_a_row_without_a_test_policy_as_the_runners_default():
+    protocol_default = train.Protocol.__dataclass_fields__["test_policy"].default
+    assert KEY_DEFAULTS["test_policy"] == DEFAULT_TEST_POLICY == protocol_default
 
 
 def test_a_sweep_asks_each_run_for_its_test_policy(tmp_path):

@@ -33,11 +33,12 @@ VARIANTS = ("kinematic", "kinematic_world")
 
 
 def euler_xyz(rotation: np.ndarray) -> np.ndarray:
-    """Intrinsic X-Y-Z Euler angles of a rotation matrix, with -pi written as +pi."""
+    """Intrinsic X-Y-Z Euler angles of a rotation matrix (or of a stack of them, one scipy
+    call for all: the per-step vector converts eight each step), with -pi written as +pi."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # gimbal lock: scipy picks a valid triple
         angles = Rotation.from_matrix(rotation).as_euler("XYZ")
-    angles[np.isclose(angles, -np.pi, rtol=0, atol=1e-9)] = np.pi
+    angles[np.abs(angles + np.pi) <= 1e-9] = np.pi
     angles[np.abs(angles) < 1e-12] = 0.0
     return angles
 
@@ -110,12 +111,13 @@ class KinematicEncoder:
     def encode(self, q: np.ndarray | None = None, world: bool = False) -> np.ndarray:
         """The 48-number vector; `world=True` gives the per-step world-frame variant."""
         frames = self.frames(q)
+        offsets, rotations = [], []
+        for (o_prev, r_prev), (o, r) in zip(frames[:-1], frames[1:]):
+            offsets.append(o - o_prev if world else r_prev.T @ (o - o_prev))
+            rotations.append(r_prev.T @ r)
+        used = [*range(len(frames) - 2), MAX_JOINTS]  # the chain's joints from slot 0, the tool's slot last
         slots = np.zeros((MAX_JOINTS + 1, SLOT))
-        for index in range(1, len(frames)):
-            (o_prev, r_prev), (o, r) = frames[index - 1], frames[index]
-            offset = o - o_prev if world else r_prev.T @ (o - o_prev)
-            slot = index - 1 if index < len(frames) - 1 else MAX_JOINTS
-            slots[slot] = np.concatenate([offset, euler_xyz(r_prev.T @ r)])
+        slots[used] = np.concatenate([np.asarray(offsets), euler_xyz(np.asarray(rotations))], axis=1)
         slots[np.abs(slots) < 1e-12] = 0.0  # rounding noise of the frame products, and -0.0
         return slots.reshape(-1)
 

@@ -55,6 +55,18 @@ def test_her_stores_each_step_with_its_goal_its_own_achieved_goal_and_three_late
     assert np.all(batch["hardware"] == episode.hardware)
 
 
+def test_her_stores_a_vector_that_changes_each_step_with_its_step_and_the_next_ones():
+    episode = _episode()
+    steps = len(episode.action)
+    episode.hardware = np.arange(steps * 4.0).reshape(steps, 4)
+    episode.next_hardware = episode.hardware + 100.0
+    batch = her_transitions(episode, _compute_reward, np.random.default_rng(1))
+    rows = np.repeat(np.arange(steps - (LATER_GOALS + 1)), 2 + LATER_GOALS)  # as the states are stored
+    assert np.array_equal(batch["hardware"], episode.hardware[rows])
+    assert np.array_equal(batch["next_hardware"], episode.next_hardware[rows])
+    assert "next_hardware" not in her_transitions(_episode(), _compute_reward, np.random.default_rng(1))
+
+
 def test_the_critic_takes_the_action_after_its_first_layer_and_last_layers_start_small():
     actor, critic = Actor(20, 7), Critic(20, 7)
     assert [m.out_features for m in actor.net if isinstance(m, torch.nn.Linear)] == [128, 256, 256, 7]
@@ -63,8 +75,44 @@ def test_the_critic_takes_the_action_after_its_first_layer_and_last_layers_start
     assert isinstance(actor.net[1], torch.nn.SELU) and isinstance(actor.net[-1], torch.nn.Tanh)
 
 
-def _factory(index=0):
-    return HardwareObservation(gymnasium.make("hcp_bench/Reacher-v0", robot=nominal_spec("I")), "kinematic")
+def _factory(index=0, kind="kinematic"):
+    return HardwareObservation(gymnasium.make("hcp_bench/Reacher-v0", robot=nominal_spec("I")), kind)
+
+
+def _world_factory(index=0):
+    return _factory(index, kind="kinematic_world")
+
+
+def test_hcp_e_world_stores_and_acts_with_each_steps_vector_of_the_authors_form():
+    """The authors' per-step vector (`kinematic_world`): its position offsets add up to the
+    tool's position, so each transition carries the vector of its own configuration, and the
+    target's input the next one's."""
+    import copy
+
+    from hcp_bench.encoding.kinematic import KINEMATIC_DIM
+
+    hcp_e_world = get_algorithm("hcp-e-world")
+    algorithm = hcp_e_world(hcp_e_world.preset("smoke"), _world_factory, seed=0)
+    episode, _ = algorithm._collect()
+    assert episode.hardware.shape == episode.next_hardware.shape == (len(episode.action), KINEMATIC_DIM)
+    offsets = episode.hardware.reshape(len(episode.action), -1, 6)[:, :, :3]  # each slot: position, rotation
+    assert np.allclose(offsets.sum(axis=1), episode.achieved, atol=1e-4)  # in sum, where the tool is
+    assert np.array_equal(episode.next_hardware[:-1], episode.hardware[1:])
+    assert not np.allclose(episode.hardware[0], episode.hardware[-1])  # the arm moved: so did the vector
+    algorithm.train(Budget(episodes=1))
+    stored = algorithm.buffer.data
+    assert algorithm.buffer.size > 0 and stored["next_hardware"].shape[1] == KINEMATIC_DIM
+    saved, critics = copy.deepcopy(algorithm.state_dict()), []
+    for standing in (False, True):  # the vectors as stored, then as if the arm stood still
+        algorithm.load_state_dict(copy.deepcopy(saved))
+        if standing:
+            stored["next_hardware"][:] = stored["hardware"]
+        algorithm._gradient_step()
+        critics.append(torch.cat([p.detach().flatten().clone() for p in algorithm.critic.parameters()]))
+    assert not torch.equal(*critics)  # the target's input is the next step's vector
+    observation, _ = algorithm.env.reset(seed=0)
+    moved = dict(observation, hardware=observation["hardware"] + 0.3)
+    assert not np.array_equal(algorithm.act(observation), algorithm.act(moved))  # it acts on the step's vector
 
 
 @pytest.mark.parametrize("with_achieved", [False, True], ids=["as-the-authors", "achieved-goal-input"])
@@ -125,17 +173,24 @@ def test_the_gradient_steps_start_after_the_warm_up_unless_the_config_says_durin
 
 
 def test_the_variants_are_one_implementation_configured():
-    names = ("ddpg-her", "hcp-e", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random", "hcp-i")
+    names = ("ddpg-her", "hcp-e", "hcp-e-world", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random", "hcp-i")
     classes = {name: get_algorithm(name) for name in names}
-    assert {cls.hardware for cls in classes.values()} == {None, "kinematic", "kinematic+dynamics", "dynamics", "random"}
+    kinds = {None, "kinematic", "kinematic_world", "kinematic+dynamics", "dynamics", "random"}
+    assert {cls.hardware for cls in classes.values()} == kinds
     assert all(cls.train is classes["ddpg-her"].train for cls in classes.values())
     assert classes["hcp-e"].preset("paper") == classes["ddpg-her"].preset("paper")
 
 
 @pytest.mark.parametrize(
     "name, changes",
-    [("hcp-e", {}), ("hcp-e", {"action_l2": 0.5}), ("hcp-i", {}), ("hcp-e", {"achieved_goal_input": True})],
-    ids=["hcp-e", "action-penalty", "hcp-i-vectors", "achieved-goal-input"],
+    [
+        ("hcp-e", {}),
+        ("hcp-e", {"action_l2": 0.5}),
+        ("hcp-i", {}),
+        ("hcp-e", {"achieved_goal_input": True}),
+        ("hcp-e-world", {}),
+    ],
+    ids=["hcp-e", "action-penalty", "hcp-i-vectors", "achieved-goal-input", "hcp-e-world-next-vectors"],
 )
 def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, changes):
     """Passes written out without autograd, Adam's fused kernel called directly and one
@@ -145,7 +200,8 @@ def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, c
     import dataclasses
 
     cls = get_algorithm(name)
-    algorithm = cls(dataclasses.replace(cls.preset("smoke"), **changes), _factory, seed=2)
+    factory = _world_factory if cls.hardware_per_step else _factory
+    algorithm = cls(dataclasses.replace(cls.preset("smoke"), **changes), factory, seed=2)
     algorithm.train(Budget(episodes=1))
     config = algorithm.config
     actor, critic = copy.deepcopy(algorithm.actor), copy.deepcopy(algorithm.critic)
@@ -169,7 +225,8 @@ def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, c
         with_achieved = changes.get("achieved_goal_input", False)  # the authors' input: joint state, goal, hardware
         achieved, next_achieved = ([batch["achieved"]], [batch["next_achieved"]]) if with_achieved else ([], [])
         inputs = torch.cat([batch["state"], *achieved, batch["goal"], hardware], dim=-1)
-        next_inputs = torch.cat([batch["next_state"], *next_achieved, batch["goal"], hardware.detach()], dim=-1)
+        next_hardware = batch["next_hardware"] if cls.hardware_per_step else hardware.detach()
+        next_inputs = torch.cat([batch["next_state"], *next_achieved, batch["goal"], next_hardware], dim=-1)
         with torch.no_grad():
             target = batch["reward"] + config.gamma * (1 - batch["done"]) * critic_target(
                 next_inputs, actor_target(next_inputs)

@@ -5,7 +5,9 @@ goal; once with the goal it achieved itself (the `poi` after the step: always a 
 terminal transition); and three times with the achieved goals of distinct later steps. Rewards
 of relabelled transitions come from the env's `compute_reward` with the step's own action
 penalty, so they equal what the env would have paid. The hardware vector travels with each
-transition, and relabelling stays within the one robot's episode.
+transition, and relabelling stays within the one robot's episode. A vector that changes with
+the robot's configuration (the authors' per-step HCP-E, `kinematic_world`) is stored step by
+step, the next step's beside it, as the state is.
 """
 
 from __future__ import annotations
@@ -30,15 +32,20 @@ class Episode:
     goal: np.ndarray  # (T, 3)
     action: np.ndarray  # (T, A)
     penalty: np.ndarray  # (T,): the action penalty of the step (info["action_penalty"])
-    hardware: np.ndarray  # (H,): the robot's vector (empty if none)
+    hardware: np.ndarray  # (H,): the robot's vector (empty if none); (T, H) if it changes each step
+    next_hardware: np.ndarray | None = None  # (T, H): the vector after each step, where it changes
 
 
 class ReplayBuffer:
-    """A ring buffer of flat transitions: state, achieved, goal, hardware, action, reward, next, done."""
+    """A ring buffer of flat transitions: state, achieved, goal, hardware, action, reward, next,
+    done; and the next step's hardware, for a vector that changes each step (`per_step_hardware`)."""
 
     FIELDS = ("state", "achieved", "goal", "hardware", "action", "reward", "next_state", "next_achieved", "done")
 
-    def __init__(self, capacity: int, state_dim: int, hardware_dim: int, action_dim: int) -> None:
+    def __init__(
+        self, capacity: int, state_dim: int, hardware_dim: int, action_dim: int, per_step_hardware: bool = False
+    ) -> None:
+        self.fields = self.FIELDS + (("next_hardware",) if per_step_hardware else ())
         shapes = {
             "state": (state_dim,),
             "achieved": (3,),
@@ -49,16 +56,17 @@ class ReplayBuffer:
             "next_state": (state_dim,),
             "next_achieved": (3,),
             "done": (),
+            "next_hardware": (hardware_dim,),
         }
         self.capacity = capacity
-        self.data = {name: np.zeros((capacity, *shape), dtype=np.float32) for name, shape in shapes.items()}
+        self.data = {name: np.zeros((capacity, *shapes[name]), dtype=np.float32) for name in self.fields}
         self.size = 0
         self.cursor = 0
 
     def add(self, batch: dict[str, np.ndarray]) -> None:
         count = len(batch["reward"])
         index = (self.cursor + np.arange(count)) % self.capacity
-        for name in self.FIELDS:
+        for name in self.fields:
             self.data[name][index] = batch[name]
         self.cursor = int((self.cursor + count) % self.capacity)
         self.size = int(min(self.size + count, self.capacity))
@@ -72,7 +80,7 @@ class ReplayBuffer:
 
     def load_state_dict(self, state: dict) -> None:
         self.size, self.cursor = int(state["size"]), int(state["cursor"])
-        for name in self.FIELDS:
+        for name in self.fields:
             self.data[name][: self.size] = np.asarray(state[name])
 
 
@@ -100,14 +108,17 @@ def her_transitions(
     penalty = episode.penalty[rows]
     infos = [{"action_penalty": float(p)} for p in penalty]
     reward = np.asarray(compute_reward(episode.next_achieved[rows], goals, infos), dtype=np.float32)
+    per_step = episode.next_hardware is not None
+    hardware = episode.hardware[rows] if per_step else np.repeat(episode.hardware[None, :], len(rows), axis=0)
     return {
         "state": episode.state[rows],
         "achieved": episode.achieved[rows],
         "goal": goals,
-        "hardware": np.repeat(episode.hardware[None, :], len(rows), axis=0),
+        "hardware": hardware,
         "action": episode.action[rows],
         "reward": reward,
         "next_state": episode.next_state[rows],
         "next_achieved": episode.next_achieved[rows],
         "done": (reward + penalty > 0).astype(np.float32),
+        **({"next_hardware": episode.next_hardware[rows]} if per_step else {}),
     }

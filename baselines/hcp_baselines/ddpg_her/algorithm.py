@@ -117,6 +117,9 @@ class DdpgHer(Algorithm):
     name = "ddpg-her"
     conditions_on = "nothing about the robot (state and goal only)"
     hardware = None
+    hardware_per_step = False
+    """Whether the hardware vector changes with the robot's configuration, so that each
+    transition stores its step's vector and the next step's (`kinematic_world`)."""
     Config = DdpgHerConfig
     presets = {
         "paper": PAPER,
@@ -163,7 +166,9 @@ class DdpgHer(Algorithm):
         self._layers = update.NetworkLayers.of(self.actor, self.critic, self.actor_target, self.critic_target)
         self._online = [*self.actor.parameters(), *self.critic.parameters()]
         self._targets = [*self.actor_target.parameters(), *self.critic_target.parameters()]
-        self.buffer = ReplayBuffer(config.buffer_size, self.state_dim, stored_dim, self.action_dim)
+        self.buffer = ReplayBuffer(
+            config.buffer_size, self.state_dim, stored_dim, self.action_dim, per_step_hardware=self.hardware_per_step
+        )
         self.episodes = 0
         self.steps = 0
 
@@ -269,11 +274,14 @@ class DdpgHer(Algorithm):
         options = None if robot is None else {"robot": robot}
         observation, info = self.env.reset(seed=int(self.rng.integers(2**31)), options=options)
         stored, hardware = self._episode_hardware(observation, info)
+        per_step = ("hardware", "next_hardware") if self.hardware_per_step else ()
         rows: dict[str, list] = {
-            k: [] for k in ("state", "achieved", "next_state", "next_achieved", "goal", "action", "penalty")
+            k: [] for k in ("state", "achieved", "next_state", "next_achieved", "goal", "action", "penalty", *per_step)
         }
         done = False
         while not done:
+            if per_step:
+                hardware = observation["hardware"]
             inputs = self._inputs(
                 observation["observation"],
                 observation["achieved_goal"],
@@ -289,10 +297,14 @@ class DdpgHer(Algorithm):
             rows["penalty"].append(info["action_penalty"])
             rows["next_state"].append(next_observation["observation"])
             rows["next_achieved"].append(next_observation["achieved_goal"])
+            if per_step:
+                rows["hardware"].append(hardware)
+                rows["next_hardware"].append(next_observation["hardware"])
             observation, done = next_observation, terminated or truncated
             self.steps += 1
         arrays = {name: np.asarray(values, dtype=np.float32) for name, values in rows.items()}
-        return Episode(hardware=stored, **arrays), bool(info["is_success"])
+        arrays.setdefault("hardware", stored)
+        return Episode(**arrays), bool(info["is_success"])
 
     def _batch(self) -> dict[str, torch.Tensor]:
         sample = self.buffer.sample(self.rng, self.config.batch_size)
@@ -310,10 +322,11 @@ class DdpgHer(Algorithm):
             return (np.nan, np.nan)
         batch = self._batch()
         hardware = self._hardware_input(batch["hardware"])
+        next_hardware = batch["next_hardware"] if self.hardware_per_step else hardware
         layers, gamma = self._layers, self.config.gamma
         with torch.no_grad():
             inputs = torch.cat(self._batch_inputs(batch, "state", "achieved", hardware), dim=-1)
-            next_inputs = torch.cat(self._batch_inputs(batch, "next_state", "next_achieved", hardware), dim=-1)
+            next_inputs = torch.cat(self._batch_inputs(batch, "next_state", "next_achieved", next_hardware), dim=-1)
             next_action = update.actor_forward(layers.actor_target, next_inputs).output
             next_q = update.critic_forward(layers.critic_target, next_inputs, next_action).output
             target = torch.addcmul(batch["reward"], 1.0 - batch["done"], next_q, value=gamma)
@@ -380,6 +393,18 @@ class HcpE(DdpgHer):
     name = "hcp-e"
     conditions_on = "the HCP-E kinematic vector (48 numbers: joint frames at q = 0)"
     hardware = "kinematic"
+
+
+class HcpEWorld(DdpgHer):
+    """HCP-E as the authors' code computes it: the vector at the current configuration, in
+    world coordinates, every step (`kinematic_world`; CODE `HCP-E/env_base.py`,
+    `get_xpos_xrot`). Its position offsets add up to the tool's position, so, unlike `hcp-e`'s
+    vector at q = 0, it tells the networks where the tool is (docs/algorithms.md)."""
+
+    name = "hcp-e-world"
+    conditions_on = "the authors' per-step HCP-E vector (48 numbers: joint frames now, world axes)"
+    hardware = "kinematic_world"
+    hardware_per_step = True
 
 
 class HcpEDynamics(DdpgHer):

@@ -30,6 +30,8 @@ KINDS = (*VECTOR_KINDS, "robot_index")
 """The single kinds; vector kinds also combine as `a+b`."""
 PER_ROBOT = {"kinematic": None, "dynamics": dynamics_encoding, "lengths": lengths_encoding, "random": random_encoding}
 """The kinds computed once per robot (the kinematic one by its encoder) and kept."""
+PER_STEP = ("kinematic_world",)
+"""The kinds recomputed at every step, from the robot's configuration."""
 
 
 def kind_parts(kind: str) -> tuple[str, ...]:
@@ -40,6 +42,11 @@ def kind_parts(kind: str) -> tuple[str, ...]:
         combinations = f"a '+' combination of {list(VECTOR_KINDS)}"
         raise ValueError(f"kind: expected one of {list(KINDS)} or {combinations}, got {kind!r}")
     return parts
+
+
+def changes_each_step(kind: str) -> bool:
+    """Whether a `kind` vector changes within an episode (it has a `PER_STEP` part)."""
+    return any(part in PER_STEP for part in kind_parts(kind))
 
 
 class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstructorArgs):

@@ -132,21 +132,35 @@ def test_the_policy_sees_the_poi_position_only_when_the_config_says(with_achieve
     assert np.array_equal(algorithm.act(observation), algorithm.act(moved)) != with_achieved
 
 
-def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
-    hcp_e = get_algorithm("hcp-e")
-    config = hcp_e.preset("smoke")
-    straight = hcp_e(config, _factory, seed=5)
+@pytest.mark.parametrize("name", ["hcp-e", "hcp-e-world"])
+def test_a_resumed_run_equals_an_uninterrupted_one(name, tmp_path):
+    algorithm_class = get_algorithm(name)
+    factory = _world_factory if algorithm_class.hardware_per_step else _factory
+    config = algorithm_class.preset("smoke")
+    straight = algorithm_class(config, factory, seed=5)
     straight.train(Budget(episodes=3))
-    first = hcp_e(config, _factory, seed=5)
+    first = algorithm_class(config, factory, seed=5)
     first.train(Budget(episodes=2))
-    resumed = hcp_e.load(first.save(tmp_path / "hcp-e.pt"), _factory)
+    resumed = algorithm_class.load(first.save(tmp_path / f"{name}.pt"), factory)
     resumed.train(Budget(episodes=1))
     assert resumed.episodes == straight.episodes == 3 and resumed.buffer.size == straight.buffer.size
     for name, value in straight.actor.state_dict().items():
         assert torch.equal(value, resumed.actor.state_dict()[name]), name
+    for column, values in straight.buffer.data.items():  # the next step's vectors too, for hcp-e-world
+        assert np.array_equal(values, resumed.buffer.data[column]), column
 
 
-@pytest.mark.parametrize("name", ["ddpg-her", "hcp-e", "hcp-i"])
+def test_only_a_vector_that_changes_each_step_is_stored_step_by_step():
+    from hcp_baselines.ddpg_her.algorithm import DdpgHer
+
+    class WorldAndDynamics(DdpgHer):  # a variant a third party might write
+        name, hardware = "test-world-dyn", "kinematic_world+dynamics"
+
+    assert WorldAndDynamics.hardware_per_step and get_algorithm("hcp-e-world").hardware_per_step
+    assert not any(get_algorithm(name).hardware_per_step for name in ("ddpg-her", "hcp-e", "hcp-e-dyn", "hcp-i"))
+
+
+@pytest.mark.parametrize("name", ["ddpg-her", "hcp-e", "hcp-e-world", "hcp-i"])
 def test_cpu_differs_from_paper_in_the_fields_its_docs_list_only(name):
     """docs/algorithms.md ("DDPG+HER presets") and the README list these; HCP-I's vectors keep
     the paper's step size."""
@@ -321,6 +335,19 @@ def test_hcp_i_plays_overlapped_episodes_with_its_learned_vectors():
     assert np.array_equal(state["vectors"], algorithm.embedding.vectors.detach().numpy())
     algorithm.train(Budget(episodes=3))
     assert algorithm.episodes == 3 and algorithm.buffer.size > 0
+
+
+def test_hcp_e_world_plays_overlapped_episodes_storing_each_steps_vector():
+    import dataclasses
+
+    hcp_e_world = get_algorithm("hcp-e-world")
+    algorithm = hcp_e_world(dataclasses.replace(hcp_e_world.preset("smoke"), overlap=True), _world_factory, seed=1)
+    algorithm.train(Budget(episodes=3))
+    size, stored = algorithm.buffer.size, algorithm.buffer.data
+    assert algorithm.episodes == 3 and size > 0
+    for vectors, tool in (("hardware", "achieved"), ("next_hardware", "next_achieved")):
+        offsets = stored[vectors][:size].reshape(size, -1, 6)[:, :, :3]  # each transition's own configuration
+        assert np.allclose(offsets.sum(axis=1), stored[tool][:size], atol=1e-4), vectors
 
 
 def test_a_failure_in_the_episode_process_reaches_the_learner_with_its_traceback(monkeypatch):

@@ -34,6 +34,7 @@ from hcp_baselines.common.networks import Actor, Critic
 from hcp_baselines.ddpg_her import update
 from hcp_bench.algorithms import Algorithm, Budget, Progress, UnsupportedEnv
 from hcp_bench.algorithms.config import check_fields
+from hcp_bench.wrappers import changes_each_step
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,13 +120,18 @@ class DdpgHer(Algorithm):
     hardware = None
     hardware_per_step = False
     """Whether the hardware vector changes with the robot's configuration, so that each
-    transition stores its step's vector and the next step's (`kinematic_world`)."""
+    transition stores its step's vector and the next step's (`kinematic_world`): set from
+    `hardware` for each subclass, never by hand."""
     Config = DdpgHerConfig
     presets = {
         "paper": PAPER,
         "cpu": dataclasses.replace(PAPER, **CPU_CHANGES),
         "smoke": dataclasses.replace(PAPER, **SMOKE),
     }
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.hardware_per_step = cls.hardware is not None and changes_each_step(cls.hardware)
 
     def __init__(self, config: DdpgHerConfig, env_factory, *, seed: int = 0, device: str = "cpu") -> None:
         super().__init__(config, env_factory, seed=seed, device=device)
@@ -404,7 +410,6 @@ class HcpEWorld(DdpgHer):
     name = "hcp-e-world"
     conditions_on = "the authors' per-step HCP-E vector (48 numbers: joint frames now, world axes)"
     hardware = "kinematic_world"
-    hardware_per_step = True
 
 
 class HcpEDynamics(DdpgHer):

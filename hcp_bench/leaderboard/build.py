@@ -318,11 +318,51 @@ def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
             parts.append(f"--zero-shot {','.join(protocol['zero_shot_pools'])}")
         if protocol.get("test_policy", default.test_policy) != default.test_policy:
             parts.append(f"--test-policy {protocol['test_policy']}")
-    parts += [f"--set {shlex.quote(assignment)}" for assignment in run.get("overrides", ())]
+    overrides = list(run.get("overrides", ()))
+    named = {assignment.partition("=")[0].strip() for assignment in overrides}
+    overrides += [change for change in preset_changes_since(run) if change.partition("=")[0] not in named]
+    parts += [f"--set {shlex.quote(assignment)}" for assignment in overrides]
     seed_list = sorted(seeds)
     parts.append("--seed N" if len(seed_list) > 1 else f"--seed {seed_list[0]}")
     command = " ".join(parts)
     return f"{command} (N in {' '.join(map(str, seed_list))})" if len(seed_list) > 1 else command
+
+
+def preset_changes_since(run: dict[str, Any]) -> list[str]:
+    """`FIELD=VALUE` for each field of the run's recorded config that its preset no longer
+    has (a preset changed since the run: `cpu` took lr 1e-3 on 2026-12-17), so that the
+    command trains the config the row was made with, not today's preset. None where the
+    algorithm is not installed, its config is not a dataclass or the run records none."""
+    import dataclasses
+
+    from hcp_bench.algorithms import get_algorithm
+    from hcp_bench.algorithms.protocol import recorded_config
+
+    if not isinstance(run.get("config"), dict):
+        return []
+    try:
+        algorithm_class = get_algorithm(run["algorithm"])
+        preset = algorithm_class.preset(run["preset"])
+        recorded = recorded_config(algorithm_class, run["config"], "run.json")
+    except (ValueError, LookupError):
+        return []
+    if not dataclasses.is_dataclass(preset):
+        return []
+    changes = []
+    for field in dataclasses.fields(preset):
+        then = getattr(recorded, field.name)
+        if then != getattr(preset, field.name):
+            changes.append(f"{field.name}={_command_value(then)}")
+    return changes
+
+
+def _command_value(value: Any) -> str:
+    """A config value as `--set` reads it back (`hcp_bench.algorithms.config.parse_value`)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (tuple, list)):
+        return ",".join(_command_value(part) for part in value)
+    return repr(value) if isinstance(value, float) else str(value)
 
 
 @contextmanager

@@ -15,8 +15,19 @@ from hcp_bench.leaderboard import COLUMNS, build, export, leaderboard_rows
 from hcp_bench.leaderboard.export import collected_rows
 
 
+def _today_cpu(algorithm):
+    """The algorithm's `cpu` config as a run of today records it."""
+    import dataclasses
+
+    from hcp_bench.algorithms import get_algorithm
+
+    config = get_algorithm(algorithm).preset("cpu")
+    return dataclasses.asdict(config) if dataclasses.is_dataclass(config) else {}
+
+
 def _fake_run(root, name, seed, scores, config=None, algorithm="hcp-e", pool="test:E"):
-    """A finished run directory with the given trial scores on one pool."""
+    """A finished run directory with the given trial scores on one pool (its config today's
+    `cpu`, unless given)."""
     directory = root / name
     directory.mkdir(parents=True)
     run = {
@@ -24,7 +35,7 @@ def _fake_run(root, name, seed, scores, config=None, algorithm="hcp-e", pool="te
         "distribution": "hcp-bench",
         "distribution_version": "0.1.0",
         "preset": "cpu",
-        "config": config or {"actor_lr": 1e-4},
+        "config": _today_cpu(algorithm) if config is None else config,
         "split": "reacher-E",
         "split_sha256": "s" * 64,
         "bank_sha256": "b" * 64,
@@ -178,6 +189,34 @@ def test_the_command_carries_zero_shot_pools_and_config_changes(tmp_path):
     (directory / "run.json").write_text(json.dumps({**run, "protocol": protocol, "overrides": ["overlap=true"]}))
     (row,) = leaderboard_rows(tmp_path)
     assert "--zero-shot test:E,test:A" in row["command"] and "--set overlap=true" in row["command"]
+
+
+def test_the_command_of_a_run_from_before_a_preset_changed_trains_the_config_it_ran(tmp_path):
+    """`cpu` took lr 1e-3 and the action penalty on 2026-12-17, and the POI's position left the
+    input before that (a field its runs did not record): the row's command says so with
+    `--set`, and those assignments give today's preset back the config the run recorded."""
+    import shlex
+
+    from hcp_bench.algorithms import get_algorithm
+    from hcp_bench.algorithms.config import with_overrides
+    from hcp_bench.algorithms.protocol import recorded_config
+
+    then = {**_today_cpu("hcp-e"), "actor_lr": 1e-4, "critic_lr": 1e-4, "action_l2": 0.0}
+    del then["achieved_goal_input"]  # recorded before the field existed: it was in the input
+    directory = _fake_run(tmp_path, "a", 0, [0.5], config=then)
+    run = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**run, "overrides": ["overlap=false"]}))
+    (row,) = leaderboard_rows(tmp_path)
+    words = shlex.split(row["command"])
+    assignments = [words[i + 1] for i, word in enumerate(words) if word == "--set"]
+    assert assignments[0] == "overlap=false"  # the run's own --set first, then what changed since
+    changed = ["achieved_goal_input=true", "action_l2=0.0", "actor_lr=0.0001", "critic_lr=0.0001"]
+    assert sorted(assignments[1:]) == changed
+    hcp_e = get_algorithm("hcp-e")
+    assert with_overrides(hcp_e.preset("cpu"), assignments) == recorded_config(hcp_e, then, "run.json")
+    _fake_run(tmp_path / "today", "a", 0, [0.5])
+    (today,) = leaderboard_rows(tmp_path / "today")
+    assert "--set" not in today["command"]
 
 
 def test_a_seed_found_twice_under_the_runs_folder_is_refused_in_one_line(tmp_path, capsys):

@@ -329,10 +329,11 @@ def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
 
 
 def preset_changes_since(run: dict[str, Any]) -> list[str]:
-    """`FIELD=VALUE` for each field of the run's recorded config that its preset no longer
-    has (a preset changed since the run: `cpu` took lr 1e-3 on 2026-12-17), so that the
-    command trains the config the row was made with, not today's preset. None where the
-    algorithm is not installed, its config is not a dataclass or the run records none."""
+    """`FIELD=VALUE` for each field whose value in the run's recorded config differs from its
+    preset's today (a preset changed since the run: `cpu` took lr 1e-3 on 2026-12-17), so
+    that the command trains the config the row was made with, not today's preset. Empty
+    where the algorithm is not installed, its config is not a dataclass or the run records
+    none."""
     import dataclasses
 
     from hcp_bench.algorithms import get_algorithm

@@ -67,6 +67,18 @@ def test_her_stores_a_vector_that_changes_each_step_with_its_step_and_the_next_o
     assert "next_hardware" not in her_transitions(_episode(), _compute_reward, np.random.default_rng(1))
 
 
+def test_paper_spares_the_critics_biases_from_weight_decay_as_the_authors_and_cpu_decays_them_as_measured():
+    hcp_e = get_algorithm("hcp-e")
+    for preset, spared in (("paper", True), ("cpu", False)):
+        algorithm = hcp_e(hcp_e.preset(preset), _factory, seed=0)
+        decay = {
+            id(p): group["weight_decay"] for group in algorithm.critic_optimiser.param_groups for p in group["params"]
+        }
+        for name, parameter in algorithm.critic.named_parameters():
+            assert decay[id(parameter)] == (0.0 if spared and "bias" in name else 1e-3), (preset, name)
+        assert len(decay) == len(list(algorithm.critic.parameters()))
+
+
 def test_the_critic_takes_the_action_after_its_first_layer_and_last_layers_start_small():
     actor, critic = Actor(20, 7), Critic(20, 7)
     assert [m.out_features for m in actor.net if isinstance(m, torch.nn.Linear)] == [128, 256, 256, 7]
@@ -170,7 +182,14 @@ def test_cpu_differs_from_paper_in_the_fields_its_docs_list_only(name):
     paper = dataclasses.asdict(algorithm_class.preset("paper"))
     cpu = dataclasses.asdict(algorithm_class.preset("cpu"))
     changed = {field: value for field, value in cpu.items() if paper[field] != value}
-    assert changed == {"learn_during_warmup": True, "actor_lr": 1e-3, "critic_lr": 1e-3, "action_l2": 1.0}
+    expected = {
+        "learn_during_warmup": True,
+        "actor_lr": 1e-3,
+        "critic_lr": 1e-3,
+        "action_l2": 1.0,
+        "decay_biases": True,
+    }
+    assert changed == expected
 
 
 @pytest.mark.parametrize("during_warmup", [False, True], ids=["paper-as-the-authors", "cpu-as-measured"])
@@ -203,8 +222,16 @@ def test_the_variants_are_one_implementation_configured():
         ("hcp-i", {}),
         ("hcp-e", {"achieved_goal_input": True}),
         ("hcp-e-world", {}),
+        ("hcp-e", {"decay_biases": True}),
     ],
-    ids=["hcp-e", "action-penalty", "hcp-i-vectors", "achieved-goal-input", "hcp-e-world-next-vectors"],
+    ids=[
+        "hcp-e",
+        "action-penalty",
+        "hcp-i-vectors",
+        "achieved-goal-input",
+        "hcp-e-world-next-vectors",
+        "biases-decayed",
+    ],
 )
 def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, changes):
     """Passes written out without autograd, Adam's fused kernel called directly and one
@@ -222,8 +249,11 @@ def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, c
     actor_target, critic_target = copy.deepcopy(algorithm.actor_target), copy.deepcopy(algorithm.critic_target)
     vectors = copy.deepcopy(getattr(algorithm, "embedding", None))
     actor_adam = torch.optim.Adam(actor.parameters(), lr=config.actor_lr, foreach=False)
+    decayed = [p for n, p in critic.named_parameters() if config.decay_biases or "bias" not in n]
+    spared = [p for n, p in critic.named_parameters() if not config.decay_biases and "bias" in n]  # as the authors'
+    groups = [{"params": decayed, "weight_decay": config.critic_weight_decay}]
     critic_adam = torch.optim.Adam(
-        critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay, foreach=False
+        groups + ([{"params": spared, "weight_decay": 0.0}] if spared else []), lr=config.critic_lr, foreach=False
     )
     actor_adam.load_state_dict(copy.deepcopy(algorithm.actor_optimiser.state_dict()))
     critic_adam.load_state_dict(copy.deepcopy(algorithm.critic_optimiser.state_dict()))
@@ -267,10 +297,17 @@ def test_the_written_out_gradient_step_computes_the_textbook_ddpg_update(name, c
             torch.testing.assert_close(a, b, rtol=1e-5, atol=1e-6)
 
 
-def test_adam_called_directly_is_the_optimisers_own_step_from_its_first_one():
+@pytest.mark.parametrize("spare_biases", [False, True], ids=["one-group", "biases-spared"])
+def test_adam_called_directly_is_the_optimisers_own_step_from_its_first_one(spare_biases):
     first, second = (torch.nn.Linear(5, 3) for _ in range(2))
     second.load_state_dict(first.state_dict())
-    own, direct = (torch.optim.Adam(net.parameters(), lr=0.1, weight_decay=0.01, fused=True) for net in (first, second))
+
+    def groups(net):
+        if not spare_biases:
+            return [{"params": list(net.parameters()), "weight_decay": 0.01}]
+        return [{"params": [net.weight], "weight_decay": 0.01}, {"params": [net.bias], "weight_decay": 0.0}]
+
+    own, direct = (torch.optim.Adam(groups(net), lr=0.1, fused=True) for net in (first, second))
     for step in range(3):
         x = torch.randn(4, 5, generator=torch.Generator().manual_seed(step))
         for net in (first, second):

@@ -42,6 +42,10 @@ class DdpgHerConfig:
     actor_lr: float = 1e-4
     critic_lr: float = 1e-4
     critic_weight_decay: float = 1e-3
+    decay_biases: bool = False
+    """Whether the critic's weight decay reaches its biases too. The authors' optimiser spares
+    them (CODE `HCP-E/mutils.py`, `add_weight_decay`: no decay for parameters named `bias`);
+    `cpu` decays them, as every DDPG+HER figure in docs/algorithms.md was measured."""
     gamma: float = 0.99
     tau: float = 0.01
     batch_size: int = 128
@@ -75,10 +79,15 @@ class DdpgHerConfig:
     steps (`hcp_baselines.ddpg_her.collector`): both cores busy, the explorer's weights one
     episode's gradient steps behind. Off in `paper` (the reference's loop is sequential)."""
 
-    FIELDS_ADDED: ClassVar[dict[str, Any]] = {"achieved_goal_input": True, "learn_during_warmup": True}
+    FIELDS_ADDED: ClassVar[dict[str, Any]] = {
+        "achieved_goal_input": True,
+        "learn_during_warmup": True,
+        "decay_biases": True,
+    }
     """What a config recorded before each of these fields existed ran with (`recorded_config`):
-    until 183f3ca the achieved goal was in the networks' input, and until 2bc5022 the gradient
-    steps began with the first episode."""
+    until 183f3ca the achieved goal was in the networks' input, until 2bc5022 the gradient
+    steps began with the first episode, and until `decay_biases` came (2026-12-18) the
+    critic's biases were decayed."""
 
     def __post_init__(self) -> None:
         check_fields(
@@ -90,10 +99,12 @@ class DdpgHerConfig:
 
 
 PAPER = DdpgHerConfig()
-CPU_CHANGES = dict(learn_during_warmup=True, actor_lr=1e-3, critic_lr=1e-3, action_l2=1.0)
+CPU_CHANGES = dict(learn_during_warmup=True, actor_lr=1e-3, critic_lr=1e-3, action_l2=1.0, decay_biases=True)
 """`cpu`: `paper` with
 - the gradient steps taken during the warm-up too (5,000 more on the first 50 episodes'
   random actions), as every DDPG+HER figure was measured;
+- the critic's weight decay on its biases too, as every DDPG+HER figure was measured (the
+  authors spare them; not measured that way);
 - actor and critic lr 1e-3 (Table 3: 1e-4) and a penalty of 1.0 on the actor's squared
   output (Table 3: none; OpenAI's HER uses it), since 2026-12-17: on the calibration robot,
   at the authors' input, seed 0 reached 80 % of the goals at 2,400 episodes (40 % at best
@@ -105,6 +116,18 @@ SMOKE = dict(warmup_episodes=1, gradient_steps=5, batch_size=32, buffer_size=20_
 """What the `smoke` presets change: a seconds-long run for tests."""
 EPISODE_STEPS = 200
 """Steps per episode of the manipulator tasks, when the env does not say."""
+
+
+def decay_groups(network: torch.nn.Module, weight_decay: float, decay_biases: bool) -> list[dict[str, Any]]:
+    """Adam's parameter groups for `network` with `weight_decay`: one group, or, where biases
+    are spared as the authors' `add_weight_decay` spares them, its weights and then its biases
+    without decay."""
+    if decay_biases:
+        return [{"params": list(network.parameters()), "weight_decay": weight_decay}]
+    named = list(network.named_parameters())
+    biases = [p for name, p in named if "bias" in name]
+    weights = [p for name, p in named if "bias" not in name]
+    return [{"params": weights, "weight_decay": weight_decay}, {"params": biases, "weight_decay": 0.0}]
 
 
 def adam(parameters, **settings) -> torch.optim.Adam:
@@ -165,7 +188,7 @@ class DdpgHer(Algorithm):
         self.critic_target.load_state_dict(self.critic.state_dict())
         self.actor_optimiser = adam(self.actor.parameters(), lr=config.actor_lr)
         self.critic_optimiser = adam(
-            self.critic.parameters(), lr=config.critic_lr, weight_decay=config.critic_weight_decay
+            decay_groups(self.critic, config.critic_weight_decay, config.decay_biases), lr=config.critic_lr
         )
         update.check_fused_adam(self.actor_optimiser)
         update.check_fused_adam(self.critic_optimiser)

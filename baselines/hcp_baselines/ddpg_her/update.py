@@ -135,44 +135,47 @@ def actor_backward(layers: list[Linear], kept: Pass, grad_action: torch.Tensor) 
 
 
 def adam_step(optimiser: torch.optim.Adam) -> None:
-    """`optimiser.step()` for a one-group Adam built with `fused=True`: the same kernel on the
-    same state, without the per-call grouping and checks of `Optimizer.step` (a tenth of the
-    gradient step at these sizes). Parameters without a gradient are skipped, as there."""
-    (group,) = optimiser.param_groups
-    params = [p for p in group["params"] if p.grad is not None]
-    for p in params:
-        state = optimiser.state[p]
-        if not state:  # as Adam initialises it
-            state.update(
-                step=torch.zeros((), dtype=torch.float32, device=p.device),
-                exp_avg=torch.zeros_like(p, memory_format=torch.preserve_format),
-                exp_avg_sq=torch.zeros_like(p, memory_format=torch.preserve_format),
-            )
-    states = [optimiser.state[p] for p in params]
-    steps = [state["step"] for state in states]
-    torch._foreach_add_(steps, 1)
-    beta1, beta2 = group["betas"]
-    torch._fused_adam_(
-        params,
-        [p.grad for p in params],
-        [state["exp_avg"] for state in states],
-        [state["exp_avg_sq"] for state in states],
-        [],
-        steps,
-        amsgrad=False,
-        lr=group["lr"],
-        beta1=beta1,
-        beta2=beta2,
-        weight_decay=group["weight_decay"],
-        eps=group["eps"],
-        maximize=False,
-        grad_scale=None,
-        found_inf=None,
-    )
+    """`optimiser.step()` for an Adam built with `fused=True`: the same kernel on the same
+    state, one call per parameter group, without the grouping and checks of `Optimizer.step`
+    (a tenth of the gradient step at these sizes). Parameters without a gradient are skipped,
+    as there."""
+    for group in optimiser.param_groups:
+        params = [p for p in group["params"] if p.grad is not None]
+        if not params:
+            continue
+        for p in params:
+            state = optimiser.state[p]
+            if not state:  # as Adam initialises it
+                state.update(
+                    step=torch.zeros((), dtype=torch.float32, device=p.device),
+                    exp_avg=torch.zeros_like(p, memory_format=torch.preserve_format),
+                    exp_avg_sq=torch.zeros_like(p, memory_format=torch.preserve_format),
+                )
+        states = [optimiser.state[p] for p in params]
+        steps = [state["step"] for state in states]
+        torch._foreach_add_(steps, 1)
+        beta1, beta2 = group["betas"]
+        torch._fused_adam_(
+            params,
+            [p.grad for p in params],
+            [state["exp_avg"] for state in states],
+            [state["exp_avg_sq"] for state in states],
+            [],
+            steps,
+            amsgrad=False,
+            lr=group["lr"],
+            beta1=beta1,
+            beta2=beta2,
+            weight_decay=group["weight_decay"],
+            eps=group["eps"],
+            maximize=False,
+            grad_scale=None,
+            found_inf=None,
+        )
 
 
 def check_fused_adam(optimiser: torch.optim.Adam) -> None:
     """Refuses an Adam that `adam_step` would not update as `step()` does."""
-    (group,) = optimiser.param_groups
-    if not group.get("fused") or group["amsgrad"] or group["maximize"] or group.get("decoupled_weight_decay"):
-        raise ValueError("adam_step takes a plain one-group Adam built with fused=True")
+    for group in optimiser.param_groups:
+        if not group.get("fused") or group["amsgrad"] or group["maximize"] or group.get("decoupled_weight_decay"):
+            raise ValueError("adam_step takes a plain Adam built with fused=True")

@@ -54,7 +54,7 @@ def _robots_sample(args: argparse.Namespace) -> None:
 
 
 def _robots_encode(args: argparse.Namespace) -> None:
-    from hcp_bench.encoding import encode, kinematic_encoding
+    from hcp_bench.encoding import KINEMATIC_VARIANTS, encode, kinematic_encoding
     from hcp_bench.robots.spec import RobotSpec
 
     path = Path(args.file)
@@ -66,7 +66,7 @@ def _robots_encode(args: argparse.Namespace) -> None:
         except ValueError as error:
             raise UserError(f"{path}: {error}") from error
         vector = encode(spec, args.kind, tool=args.tool)
-    elif args.kind in ("kinematic", "kinematic_world"):
+    elif args.kind in KINEMATIC_VARIANTS:
         with reading_user_input():  # a URDF that is not a serial chain, an unknown --ee-link
             vector = kinematic_encoding(path, variant=args.kind, ee_link=args.ee_link)
     else:
@@ -233,7 +233,7 @@ def _eval(args: argparse.Namespace) -> None:
             if args.algo_seed != 0:
                 raise ValueError("--algo-seed is for a row built here: a trained run acts as its checkpoint says")
             algorithm, info = load_run(args.run_dir, device=args.device, tested=True)
-            tested = {"checkpoint": str(tested_checkpoint(args.run_dir)), **counts_of(algorithm)}
+            tested = {"checkpoint": str(tested_checkpoint(args.run_dir, info)), **counts_of(algorithm)}
             if args.algo is not None and args.algo != info["algorithm"]:
                 raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
             split = args.split or info["split"]
@@ -547,7 +547,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     encode = robots.add_parser("encode", help="print a hardware encoding as JSON")
     encode.add_argument("file", help="a robot spec (.json) or a URDF file")
-    kinds = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")
+    kinds = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")  # ENCODING_KINDS, not importing Pinocchio
     encode.add_argument("--kind", choices=kinds, default="kinematic", help="which encoding")
     encode.add_argument("--ee-link", default="poi", help="end link of a URDF's chain")
     encode.add_argument("--tool", choices=TOOLS, default="gripper", help="the tool at the wrist (spec files)")

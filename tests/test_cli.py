@@ -5,6 +5,7 @@ import sys
 import pytest
 
 from hcp_bench.cli import main
+from hcp_bench.encoding import ENCODING_KINDS
 
 
 def test_sample_writes_urdf_and_json(tmp_path, capsys):
@@ -26,10 +27,9 @@ def test_sample_writes_mjcf(tmp_path, capsys):
     assert model.njnt == model.nu == 6 and model.site("poi").id >= 0
 
 
-@pytest.mark.parametrize(
-    "kind,dim", [("kinematic", 48), ("kinematic_world", 48), ("dynamics", 28), ("lengths", 10), ("random", 28)]
-)
-def test_encode_a_spec(tmp_path, capsys, kind, dim):
+@pytest.mark.parametrize("kind", ENCODING_KINDS)  # the parser's choices are written out: each must be there
+def test_encode_a_spec(tmp_path, capsys, kind):
+    dim = {"kinematic": 48, "kinematic_world": 48, "dynamics": 28, "lengths": 10, "random": 28}[kind]
     main(["robots", "sample", "--type", "I", "--out", str(tmp_path)])
     capsys.readouterr()
     assert main(["robots", "encode", str(tmp_path / "I-s0-0000.json"), "--kind", kind]) == 0

@@ -11,16 +11,17 @@ from hcp_bench.encoding.kinematic import (
     kinematic_encoder,
     kinematic_encoding,
 )
+from hcp_bench.encoding.kinematic import VARIANTS as KINEMATIC_VARIANTS
 from hcp_bench.encoding.lengths import LENGTHS_DIM, lengths_encoding
 from hcp_bench.encoding.random_vector import random_encoding
 from hcp_bench.robots.spec import RobotSpec
 
-ENCODING_KINDS = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")
+ENCODING_KINDS = (*KINEMATIC_VARIANTS, "dynamics", "lengths", "random")
 
 
 def encode(spec: RobotSpec, kind: str, tool: str = "gripper") -> np.ndarray:
     """The `kind` vector of `spec` (one of `ENCODING_KINDS`; `kinematic_world` at q = 0)."""
-    if kind in ("kinematic", "kinematic_world"):
+    if kind in KINEMATIC_VARIANTS:
         return kinematic_encoding(spec, variant=kind, tool=tool)
     if kind == "dynamics":
         return dynamics_encoding(spec)
@@ -35,6 +36,7 @@ __all__ = [
     "DYNAMICS_DIM",
     "ENCODING_KINDS",
     "KINEMATIC_DIM",
+    "KINEMATIC_VARIANTS",
     "LENGTHS_DIM",
     "KinematicEncoder",
     "dynamics_encoding",

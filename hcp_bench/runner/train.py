@@ -561,11 +561,12 @@ def load_best(plan: RunPlan, directory: Path) -> Algorithm:
     return plan.algorithm_class.load(directory / BEST_CHECKPOINT, factory, device=resolve_device(plan.request.device))
 
 
-def tested_checkpoint(directory: str | Path) -> Path:
+def tested_checkpoint(directory: str | Path, info: dict[str, Any] | None = None) -> Path:
     """The checkpoint the run's final test tests: `best.pt` under `test_policy` `best-val`
-    (a FileNotFoundError before its first row), else `checkpoint.pt`."""
+    (a FileNotFoundError before its first row), else `checkpoint.pt`. `info`: its `run.json`
+    where the caller has read it already."""
     directory = Path(directory)
-    protocol = info_of(directory).get("protocol") or {}
+    protocol = (info_of(directory) if info is None else info).get("protocol") or {}
     if protocol.get("test_policy", DEFAULT_TEST_POLICY) != "best-val":
         return directory / "checkpoint.pt"
     if not (directory / BEST_CHECKPOINT).is_file():
@@ -1095,7 +1096,7 @@ def load_run(directory: str | Path, device: str = "auto", tested: bool = False) 
     device = resolve_device(device)
     info = info_of(Path(directory))
     check_same_robots(info, directory)
-    checkpoint = tested_checkpoint(directory) if tested else Path(directory) / "checkpoint.pt"
+    checkpoint = tested_checkpoint(directory, info) if tested else Path(directory) / "checkpoint.pt"
     algorithm_class = get_algorithm(info["algorithm"])
     factory = training_env_factory(algorithm_class, info["split"], info["task"], info.get("pool", "train"))
     if not checkpoint.is_file():

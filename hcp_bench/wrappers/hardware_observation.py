@@ -17,6 +17,7 @@ from gymnasium import spaces
 
 from hcp_bench.encoding import (
     DYNAMICS_DIM,
+    ENCODING_KINDS,
     KINEMATIC_DIM,
     LENGTHS_DIM,
     dynamics_encoding,
@@ -25,13 +26,14 @@ from hcp_bench.encoding import (
     random_encoding,
 )
 
-VECTOR_KINDS = ("kinematic", "kinematic_world", "dynamics", "lengths", "random")
+VECTOR_KINDS = ENCODING_KINDS
 KINDS = (*VECTOR_KINDS, "robot_index")
 """The single kinds; vector kinds also combine as `a+b`."""
 PER_ROBOT = {"kinematic": None, "dynamics": dynamics_encoding, "lengths": lengths_encoding, "random": random_encoding}
 """The kinds computed once per robot (the kinematic one by its encoder) and kept."""
-PER_STEP = ("kinematic_world",)
-"""The kinds recomputed at every step, from the robot's configuration."""
+PER_STEP = {"kinematic_world": lambda encoder, q: encoder.encode(q, world=True)}
+"""The kinds recomputed at every step, each from the robot's kinematic encoder and its
+configuration q (HCP-E at q, in world axes, as the authors compute it)."""
 
 
 def kind_parts(kind: str) -> tuple[str, ...]:
@@ -92,9 +94,9 @@ class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordCo
         return np.concatenate([self._part(part, spec) for part in self.parts])
 
     def _part(self, part: str, spec) -> np.ndarray:
-        if part == "kinematic_world":
+        if part in PER_STEP:
             q, _ = self.env.unwrapped.robot.joint_state()
-            return self._encoder(spec).encode(q, world=True)
+            return PER_STEP[part](self._encoder(spec), q)
         key = (part, spec.robot_id)
         if key not in self._vectors:
             encoding = PER_ROBOT[part]

@@ -131,7 +131,7 @@ TEST_POLICY_HELP = (
 RUN_SETTINGS = ("algo", "split", "task", "preset", "episodes", "steps", "seed", "set", "eval_every", "val_robots")
 RUN_SETTINGS += ("zero_shot", "test_policy", "out")
 """`run`'s options that make a run: `--resume` takes them from the run (only --device, where it
-goes on, and --quiet apply), so they must be left at their defaults (`args.unset`)."""
+goes on, --test-workers and --quiet apply), so they must be left at their defaults (`args.unset`)."""
 
 
 def _run(args: argparse.Namespace) -> None:
@@ -145,7 +145,7 @@ def _run(args: argparse.Namespace) -> None:
             raise UserError(f"--resume goes on as the run's run.json says; {', '.join(given)} cannot change it")
         with reading_user_input():  # a missing or broken run directory, a device this machine lacks
             try:
-                reopened = reopen(args.resume, device=args.device)
+                reopened = reopen(args.resume, device=args.device, test_workers=args.test_workers)
             except FileExistsError as error:  # finished
                 raise UserError(str(error)) from error
         try:
@@ -179,6 +179,7 @@ def _run(args: argparse.Namespace) -> None:
             device=args.device or "auto",
             overrides=tuple(args.set),
             budget=budget,
+            test_workers=args.test_workers,
         )
         plan = plan_run(request)
     try:
@@ -616,6 +617,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--test-policy", choices=TEST_POLICY_CHOICES, help=TEST_POLICY_HELP)
     run.add_argument(
         "--device", help="auto (CUDA where present), cpu or cuda; default: auto, and with --resume the run's own"
+    )
+    run.add_argument(
+        "--test-workers",
+        type=int,
+        default=1,
+        metavar="N",
+        help="processes testing the final test's pools side by side, each loading the tested checkpoint "
+        "(the same results; also with --resume)",
     )
     run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")

@@ -313,7 +313,7 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
             done(outcome)
             report(f"{requests[index].directory}: {outcome['status']}")
     except BaseException:  # Ctrl-C or an error here: stop the runs now (they resume from their checkpoints)
-        _stop_pool(pool)
+        stop_pool(pool)
         raise
     pool.shutdown(wait=True)
     started.close()
@@ -340,7 +340,7 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
     return sorted(again)
 
 
-def _stop_pool(pool) -> None:
+def stop_pool(pool) -> None:
     """Cancels the runs not yet begun and ends the workers running the others: the pool's own
     shutdown would hand a worker, which took Ctrl-C as its run's error, the next run."""
     processes = list((getattr(pool, "_processes", None) or {}).values())

@@ -223,6 +223,9 @@ class RunRequest:
     """None: the preset's (`PROTOCOLS`)."""
     overrides: tuple[str, ...] = ()
     """`FIELD=VALUE` changes to the preset's config (`--set`), applied in order."""
+    test_workers: int = 1
+    """Processes testing the final test's pools side by side (`pool_workers`). Where the run
+    goes, not what it is (the results are the same): `run.json` does not record it."""
 
     @property
     def directory(self) -> Path:
@@ -306,6 +309,8 @@ def plan_run(request: RunRequest) -> RunPlan:
     resolve_device(request.device)  # a device this machine lacks, before anything is written
     if request.seed < 0:
         raise ValueError(f"--seed {request.seed}: expected a seed of 0 or more")
+    if request.test_workers < 1:
+        raise ValueError(f"--test-workers {request.test_workers}: expected 1 or more processes")
     if request.budget is None:
         request = dataclasses.replace(request, budget=default_budget(algorithm_class, request.preset, task))
     unit, count = (
@@ -402,7 +407,7 @@ class Reopened:
     makes `continue_run` refuse to go on from what it read."""
 
 
-def reopen(directory: str | Path, device: str | None = None) -> Reopened:
+def reopen(directory: str | Path, device: str | None = None, test_workers: int = 1) -> Reopened:
     """Reads the run in `directory` and loads its checkpoint, writing nothing: a ValueError or
     FileNotFoundError for a missing or broken run directory, a FileExistsError for a finished
     run (the command line reports these as the user's; what `continue_run` raises is not)."""
@@ -410,7 +415,7 @@ def reopen(directory: str | Path, device: str | None = None) -> Reopened:
     files = _files_now(directory)
     info = info_of(directory)
     check_same_robots(info, directory)
-    request = _request_of(info, directory)
+    request = dataclasses.replace(_request_of(info, directory), test_workers=test_workers)
     if device is not None:  # where it runs now, not what it is: a CUDA run may go on on a CPU
         request = dataclasses.replace(request, device=device)
     if (directory / "evaluation.json").exists():  # before the plan: a finished run need not fit today's presets
@@ -737,6 +742,12 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
     pools = pools_to_test(request.split)
     stored = {pool: stored_result(policy, request, plan.task, pool, directory) for pool in pools}
     to_run = [pool for pool in pools if stored[pool] is None]  # for the time left
+    in_workers = set()
+    if request.test_workers > 1 and len(to_run) > 1:
+        from hcp_bench.runner.pool_workers import final_test_in_workers
+
+        final_test_in_workers(directory, request, plan.task, to_run, request.test_workers, report)
+        in_workers = set(to_run)  # each read back below, or tested here where its file does not name this policy
     tests = [  # a pool with no result yet is looked up again: a sweep's other run may have tested it since
         tested(
             policy,
@@ -744,7 +755,7 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
             plan.task,
             pool,
             stored[pool] or stored_result(policy, request, plan.task, pool, directory),
-            report,
+            (lambda line: None) if pool in in_workers else report,  # its worker's line said it
             directory,
             bar,
             _after(pool, to_run),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
@@ -222,10 +223,11 @@ def _show_bar(args: argparse.Namespace) -> bool:
 
 
 def _eval(args: argparse.Namespace) -> None:
-    from hcp_bench.algorithms import construct, get_algorithm
+    from hcp_bench.algorithms import get_algorithm
     from hcp_bench.robots.splits import load_split
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
-    from hcp_bench.runner.evaluation import check_evaluation, evaluation_env
+    from hcp_bench.runner.evaluation import check_evaluation, untrained_algorithm
+    from hcp_bench.runner.pool_workers import evaluate_in_workers, tested_policy_of
     from hcp_bench.runner.train import HELD_OUT, check_family, counts_of, split_task, tested_checkpoint
 
     tested = {}  # the checkpoint tested, for a trained run
@@ -234,6 +236,7 @@ def _eval(args: argparse.Namespace) -> None:
             if args.algo_seed != 0:
                 raise ValueError("--algo-seed is for a row built here: a trained run acts as its checkpoint says")
             algorithm, info = load_run(args.run_dir, device=args.device, tested=True)
+            build = functools.partial(tested_policy_of, args.run_dir, args.device)
             tested = {"checkpoint": str(tested_checkpoint(args.run_dir, info)), **counts_of(algorithm)}
             if args.algo is not None and args.algo != info["algorithm"]:
                 raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
@@ -247,11 +250,8 @@ def _eval(args: argparse.Namespace) -> None:
                 raise ValueError(f"{args.algo} learns: give the run directory of a trained one (--run DIR)")
             split, task = args.split, split_task(args.split, args.task)
             check_family(algorithm_class, task)
-
-            def factory(index: int = 0, cls=algorithm_class):
-                return evaluation_env(cls, split, pools_to_test(split)[0], task)
-
-            algorithm = construct(algorithm_class, algorithm_class.preset("paper"), factory, seed=args.algo_seed)
+            build = functools.partial(untrained_algorithm, args.algo, split, task, args.algo_seed)
+            algorithm = build()
         tests = list(pools_to_test(split))
         named = load_split(split).pool_named  # either case: test:e is test:E
         pools = list(dict.fromkeys(tests[0] if pool == HELD_OUT else named(pool) for pool in _pool_list(args.pool)))
@@ -261,19 +261,19 @@ def _eval(args: argparse.Namespace) -> None:
     results = []  # what fails from here on is not the user's
     if tested and not (args.json or args.quiet):
         print(f"testing {', '.join(f'{key} {value}' for key, value in tested.items())}", file=sys.stderr, flush=True)
-    for pool in pools:
+    evaluation = dict(trials=args.trials, robots=args.robots, seed=args.seed, hopper_steps=args.hopper_steps)
+    if args.workers > 1 and len(pools) > 1:
+
+        def report(line: str) -> None:
+            if not (args.json or args.quiet):
+                print(line, file=sys.stderr, flush=True)
+
+        results = evaluate_in_workers(build, split, pools, task, args.workers, report, **evaluation)
+        if not args.json:
+            print("\n".join(result.summary() for result in results), flush=True)
+    for pool in pools if not results else ():
         with _episode_progress(pool, args.trials * args.robots, quiet=args.json or args.quiet) as progress:
-            result = evaluate_pool(
-                algorithm,
-                split,
-                pool,
-                task,
-                trials=args.trials,
-                robots=args.robots,
-                seed=args.seed,
-                hopper_steps=args.hopper_steps,
-                progress=progress,
-            )
+            result = evaluate_pool(algorithm, split, pool, task, progress=progress, **evaluation)
         results.append(result)
         if not args.json:
             print(result.summary(), flush=True)
@@ -510,6 +510,13 @@ def _seed(text: str) -> int:
     return int(text)
 
 
+def _workers(text: str) -> int:
+    """A number of processes: 1 or more."""
+    if not text.strip().isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected 1 or more processes, got {text!r}")
+    return int(text)
+
+
 def _formatted(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Gives `parser` and every sub-command's parser the help formatter that shows defaults."""
     parser.formatter_class = _ShowDefaults
@@ -620,7 +627,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--test-workers",
-        type=int,
+        type=_workers,
         default=1,
         metavar="N",
         help="processes testing the final test's pools side by side, each loading the tested checkpoint "
@@ -666,6 +673,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="seed of a row built here (random's actions; `run --algo random --seed N` is --algo-seed N)",
     )
     evaluate.add_argument("--hopper-steps", type=int, default=2048, help="steps of a hopper episode")
+    evaluate.add_argument(
+        "--workers", type=_workers, default=1, help="processes testing the pools side by side (the same results)"
+    )
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
     evaluate.add_argument(

@@ -123,6 +123,19 @@ def evaluation_env(
     return env
 
 
+def untrained_algorithm(name: str, split: str, task: str, seed: int = 0) -> Algorithm:
+    """An algorithm that learns nothing (oracle, zero-action, random), built with its `paper`
+    preset to be tested on `split`'s `task`, as `hcp-bench eval --algo` tests it."""
+    from hcp_bench.algorithms import construct, get_algorithm
+
+    algorithm_class = get_algorithm(name)
+
+    def factory(index: int = 0):
+        return evaluation_env(algorithm_class, split, pools_to_test(split)[0], task)
+
+    return construct(algorithm_class, algorithm_class.preset("paper"), factory, seed=seed)
+
+
 def pools_to_test(split: str) -> tuple[str, ...]:
     """The split's test pools (the held-out type first, then each training type's unseen robots)."""
     return tuple(pool for pool in load_split(split).pools if pool.startswith("test"))

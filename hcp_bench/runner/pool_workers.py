@@ -1,39 +1,40 @@
-"""The final test's pools side by side in worker processes (`hcp-bench run --test-workers N`).
+"""Test pools side by side in worker processes: `hcp-bench run --test-workers N` and
+`hcp-bench eval --workers N`.
 
 A reacher split's final test is nine pools of 10 trials x 100 robots, an hour or more on one
-core after the training. A pool's result depends only on the policy tested, the pool's robots
-and the protocol's seeds, not on which pools were tested before it, so pools can be tested
-side by side: each worker loads the checkpoint the final test tests (`tested_checkpoint`) and
-writes its pool to the run's `tested/` folder, as the run's own process would. The run then
-reads each file back through `stored_result`, which accepts it only where it names the policy
-the run tests (its episodes and steps and the protocol's sizes), and tests any pool left
-itself. A worker's error stops the test with its traceback; the pools finished stay in
-`tested/` for the resume.
+core. A pool's result depends only on the policy tested, the pool's robots and the protocol's
+seeds, not on which pools were tested before it (a learned policy acts deterministically; the
+rows that learn nothing draw from a fresh generator per env), so pools can be tested side by
+side, each worker building the policy itself: a run's tested checkpoint (`load_run(tested=True)`),
+or the untrained algorithm as `eval --algo` builds it.
+
+In a run, each worker writes its pool to the run's `tested/` folder, as the run's own process
+would; the run reads each file back through `stored_result`, which accepts it only where it
+names the policy the run tests (its episodes and steps and the protocol's sizes), and tests
+any pool left itself. A worker's error stops the test with its traceback; the pools finished
+stay in `tested/` for the resume.
 """
 
 from __future__ import annotations
 
+import functools
 import multiprocessing
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
+from typing import Any
 
 from hcp_bench.runner.sweep import exit_with_parent, stop_pool
 from hcp_bench.runner.train import RunRequest
 
 
-def final_test_in_workers(
-    directory: Path,
-    request: RunRequest,
-    task: str,
-    pools: Sequence[str],
-    workers: int,
-    report: Callable[[str], None] = print,
-) -> None:
-    """Tests `pools` of the run in `directory` in up to `workers` spawned processes, a line as
-    each pool is done."""
+def in_workers(
+    work: Callable[[str], Any], pools: Sequence[str], workers: int, report: Callable[[str], None] = print
+) -> Iterator[tuple[str, Any]]:
+    """(pool, `work(pool)`) as each pool is done, `work` running in up to `workers` spawned
+    processes; a line as each is done, with the time left."""
     count = min(workers, len(pools))
     report(f"testing {len(pools)} pools in {count} processes: {', '.join(pools)}")
     started = time.perf_counter()
@@ -44,24 +45,77 @@ def final_test_in_workers(
         initargs=(os.getpid(),),
     )
     try:
-        futures = {executor.submit(_final_test_of, directory, request, task, pool): pool for pool in pools}
+        futures = {executor.submit(work, pool): pool for pool in pools}
         for done, future in enumerate(as_completed(futures), start=1):
-            future.result()  # a worker's error is the run's, with its traceback
+            value = future.result()  # a worker's error is the caller's, with its traceback
             left = (time.perf_counter() - started) / done * (len(pools) - done)
             report(f"{futures[future]}: tested ({done}/{len(pools)} pools), about {left / 60:.1f} min left")
-    except BaseException:  # Ctrl-C or a worker's error: the pools done are kept in tested/
+            yield futures[future], value
+    except BaseException:  # Ctrl-C, a worker's error, or the caller stopped reading
         stop_pool(executor)
         raise
     executor.shutdown(wait=True)
 
 
+def final_test_in_workers(
+    directory: Path,
+    request: RunRequest,
+    task: str,
+    pools: Sequence[str],
+    workers: int,
+    report: Callable[[str], None] = print,
+) -> None:
+    """Tests `pools` of the run in `directory` in up to `workers` processes, each writing its
+    pool to the run's `tested/`."""
+    for _ in in_workers(functools.partial(_final_test_of, directory, request, task), pools, workers, report):
+        pass
+
+
 def _final_test_of(directory: Path, request: RunRequest, task: str, pool: str) -> None:
-    """In a worker: one pool's final test, written to the run's `tested/`."""
     from hcp_bench.runner.train import load_run, tested
 
     algorithm, _ = load_run(directory, device=request.device, tested=True)
     try:
         tested(algorithm, request, task, pool, None, report=lambda line: None, directory=directory)
     finally:
-        if hasattr(algorithm, "close"):  # PPO's actor processes
-            algorithm.close()
+        _close(algorithm)
+
+
+def evaluate_in_workers(
+    build: Callable[[], Any],
+    split: str,
+    pools: Sequence[str],
+    task: str,
+    workers: int,
+    report: Callable[[str], None] = print,
+    **evaluation: Any,
+) -> list[Any]:
+    """`evaluate_pool` of each pool (in the order of `pools`) with the algorithm `build()`
+    returns (a picklable callable: each worker builds its own), in up to `workers` processes."""
+    from hcp_bench.runner.evaluation import PoolResult
+
+    work = functools.partial(_evaluation_of, build, split, task, evaluation)
+    results = dict(in_workers(work, pools, workers, report))
+    return [PoolResult.from_dict(results[pool]) for pool in pools]
+
+
+def _evaluation_of(build: Callable[[], Any], split: str, task: str, evaluation: dict[str, Any], pool: str) -> dict:
+    from hcp_bench.runner.evaluation import evaluate_pool
+
+    algorithm = build()
+    try:
+        return evaluate_pool(algorithm, split, pool, task, **evaluation).to_dict()
+    finally:
+        _close(algorithm)
+
+
+def tested_policy_of(directory: str | Path, device: str = "auto"):
+    """The policy a run's final test tests (for `evaluate_in_workers`' `build`)."""
+    from hcp_bench.runner.train import load_run
+
+    return load_run(directory, device=device, tested=True)[0]
+
+
+def _close(algorithm) -> None:
+    if hasattr(algorithm, "close"):  # PPO's actor processes
+        algorithm.close()

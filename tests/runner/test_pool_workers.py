@@ -3,8 +3,15 @@
 import json
 import shutil
 
+import pytest
+
+import hcp_bench.runner
 from hcp_bench.cli import main
 from hcp_bench.runner import evaluation
+
+
+def not_here(algorithm, split, pool, *args, **kwargs):
+    raise AssertionError(f"{pool} was tested in the command's own process, not in a worker")
 
 
 def test_the_final_test_in_two_worker_processes_equals_the_one_in_the_run_itself(tmp_path, capsys, monkeypatch):
@@ -16,9 +23,6 @@ def test_the_final_test_in_two_worker_processes_equals_the_one_in_the_run_itself
     shutil.rmtree(directory / "tested")
     capsys.readouterr()
 
-    def not_here(algorithm, split, pool, *args, **kwargs):
-        raise AssertionError(f"{pool} was tested in the run's own process")
-
     monkeypatch.setattr(evaluation, "evaluate_pool", not_here)  # the spawned workers import their own
     assert main(["run", "--resume", str(directory), "--test-workers", "2"]) == 0
     pools = list(evaluation.pools_to_test("reacher-E"))
@@ -29,9 +33,37 @@ def test_the_final_test_in_two_worker_processes_equals_the_one_in_the_run_itself
     out = capsys.readouterr().out
     assert f"testing {len(pools)} pools in 2 processes" in out and f"({len(pools)}/{len(pools)} pools)" in out
 
+    monkeypatch.undo()
+    evaluate = ["eval", "--run", str(directory), "--pool", "test:E,test:A", "--trials", "1", "--robots", "2", "--json"]
+    assert main(evaluate) == 0
+    here = json.loads(capsys.readouterr().out)
+    assert main([*evaluate, "--workers", "2"]) == 0
+    assert json.loads(capsys.readouterr().out) == here
 
-def test_test_workers_below_one_is_one_line(tmp_path, capsys):
+
+def test_eval_of_a_row_that_learns_nothing_in_worker_processes_equals_it_in_one(capsys, monkeypatch):
+    evaluate = ["eval", "--algo", "random", "--split", "reacher-E", "--trials", "1", "--robots", "2", "--json"]
+    assert main(evaluate) == 0
+    here = json.loads(capsys.readouterr().out)
+    monkeypatch.setattr(hcp_bench.runner, "evaluate_pool", not_here)  # what eval calls in its own process
+    assert main([*evaluate, "--workers", "3"]) == 0
+    assert json.loads(capsys.readouterr().out) == here
+    assert [result["pool"] for result in here["results"]] == list(evaluation.pools_to_test("reacher-E"))
+
+
+def test_workers_below_one_are_one_line(tmp_path, capsys):
     argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
-    assert main([*argv, "--test-workers", "0"]) == 2
-    assert "--test-workers 0: expected 1 or more processes" in capsys.readouterr().err
+    evaluate = ["eval", "--algo", "random", "--split", "reacher-E"]
+    for command, option in ((argv, "--test-workers"), (evaluate, "--workers")):
+        with pytest.raises(SystemExit) as exit:  # argparse's usage error
+            main([*command, option, "0"])
+        assert exit.value.code == 2
+        assert f"argument {option}: expected 1 or more processes, got '0'" in capsys.readouterr().err
     assert not (tmp_path / "zero-action-reacher-E-seed0").exists()
+
+
+def test_a_run_request_with_no_test_workers_is_refused():
+    from hcp_bench.runner import RunRequest, plan_run
+
+    with pytest.raises(ValueError, match="--test-workers 0: expected 1 or more processes"):
+        plan_run(RunRequest(algorithm="zero-action", split="reacher-E", test_workers=0))

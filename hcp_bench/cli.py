@@ -268,7 +268,13 @@ def _eval(args: argparse.Namespace) -> None:
             if not (args.json or args.quiet):
                 print(line, file=sys.stderr, flush=True)
 
-        results = evaluate_in_workers(build, split, pools, task, args.workers, report, **evaluation)
+        results, policies = evaluate_in_workers(build, split, pools, task, args.workers, report, **evaluation)
+        changed = [pool for pool, counts in zip(pools, policies) if tested and counts != counts_of(algorithm)]
+        if changed:  # the run wrote a new checkpoint while its workers loaded it (it is still training)
+            raise UserError(
+                f"{args.run_dir}: its checkpoint was replaced while {', '.join(changed)} were tested "
+                "(is it still training?); test it again"
+            )
         if not args.json:
             print("\n".join(result.summary() for result in results), flush=True)
     for pool in pools if not results else ():
@@ -674,7 +680,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--hopper-steps", type=int, default=2048, help="steps of a hopper episode")
     evaluate.add_argument(
-        "--workers", type=_workers, default=1, help="processes testing the pools side by side (the same results)"
+        "--workers",
+        type=_workers,
+        default=1,
+        metavar="N",
+        help="processes testing the pools side by side (the same results)",
     )
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")

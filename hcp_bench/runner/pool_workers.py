@@ -5,10 +5,10 @@ A reacher split's final test is nine pools of 10 trials x 100 robots, an hour or
 core. A pool's result depends only on the policy tested, the pool's robots and the protocol's
 seeds, not on which pools were tested before it (a learned policy acts deterministically; the
 rows that learn nothing draw from a fresh generator per env), so pools can be tested side by
-side, each worker building the policy itself: a run's tested checkpoint (`load_run(tested=True)`),
-or the untrained algorithm as `eval --algo` builds it.
+side. Each worker builds the policy once, when it starts: a run's tested checkpoint
+(`load_run(tested=True)`), or the untrained algorithm as `eval --algo` builds it.
 
-In a run, each worker writes its pool to the run's `tested/` folder, as the run's own process
+In a run, each worker writes its pools to the run's `tested/` folder, as the run's own process
 would; the run reads each file back through `stored_result`, which accepts it only where it
 names the policy the run tests (its episodes and steps and the protocol's sizes), and tests
 any pool left itself. A worker's error stops the test with its traceback; the pools finished
@@ -27,25 +27,38 @@ from pathlib import Path
 from typing import Any
 
 from hcp_bench.runner.sweep import exit_with_parent, stop_pool
-from hcp_bench.runner.train import RunRequest
+from hcp_bench.runner.train import RunRequest, counts_of
+
+_policy = None
+"""In a worker: the policy it tests, built when it started."""
+
+
+def _start_worker(parent: int, build: Callable[[], Any]) -> None:
+    global _policy
+    exit_with_parent(parent)
+    _policy = build()
 
 
 def in_workers(
-    work: Callable[[str], Any], pools: Sequence[str], workers: int, report: Callable[[str], None] = print
+    build: Callable[[], Any],
+    work: Callable[[Any, str], Any],
+    pools: Sequence[str],
+    workers: int,
+    report: Callable[[str], None] = print,
 ) -> Iterator[tuple[str, Any]]:
-    """(pool, `work(pool)`) as each pool is done, `work` running in up to `workers` spawned
-    processes; a line as each is done, with the time left."""
+    """(pool, `work(policy, pool)`) as each pool is done, in up to `workers` spawned processes
+    that each build the policy with `build()` (both picklable); a line as each is done."""
     count = min(workers, len(pools))
-    report(f"testing {len(pools)} pools in {count} processes: {', '.join(pools)}")
+    report(f"testing {len(pools)} pools in {count} processes, a line as each is done: {', '.join(pools)}")
     started = time.perf_counter()
     executor = ProcessPoolExecutor(
         max_workers=count,
         mp_context=multiprocessing.get_context("spawn"),  # nothing of this process's simulators or threads
-        initializer=exit_with_parent,
-        initargs=(os.getpid(),),
+        initializer=_start_worker,
+        initargs=(os.getpid(), build),
     )
     try:
-        futures = {executor.submit(work, pool): pool for pool in pools}
+        futures = {executor.submit(_with_policy, work, pool): pool for pool in pools}
         for done, future in enumerate(as_completed(futures), start=1):
             value = future.result()  # a worker's error is the caller's, with its traceback
             left = (time.perf_counter() - started) / done * (len(pools) - done)
@@ -57,6 +70,10 @@ def in_workers(
     executor.shutdown(wait=True)
 
 
+def _with_policy(work: Callable[[Any, str], Any], pool: str) -> Any:
+    return work(_policy, pool)
+
+
 def final_test_in_workers(
     directory: Path,
     request: RunRequest,
@@ -66,19 +83,17 @@ def final_test_in_workers(
     report: Callable[[str], None] = print,
 ) -> None:
     """Tests `pools` of the run in `directory` in up to `workers` processes, each writing its
-    pool to the run's `tested/`."""
-    for _ in in_workers(functools.partial(_final_test_of, directory, request, task), pools, workers, report):
+    pools to the run's `tested/`."""
+    build = functools.partial(tested_policy_of, directory, request.device)
+    work = functools.partial(_final_test_of, directory, request, task)
+    for _ in in_workers(build, work, pools, workers, report):
         pass
 
 
-def _final_test_of(directory: Path, request: RunRequest, task: str, pool: str) -> None:
-    from hcp_bench.runner.train import load_run, tested
+def _final_test_of(directory: Path, request: RunRequest, task: str, policy, pool: str) -> None:
+    from hcp_bench.runner.train import tested
 
-    algorithm, _ = load_run(directory, device=request.device, tested=True)
-    try:
-        tested(algorithm, request, task, pool, None, report=lambda line: None, directory=directory)
-    finally:
-        _close(algorithm)
+    tested(policy, request, task, pool, None, report=lambda line: None, directory=directory)
 
 
 def evaluate_in_workers(
@@ -89,33 +104,25 @@ def evaluate_in_workers(
     workers: int,
     report: Callable[[str], None] = print,
     **evaluation: Any,
-) -> list[Any]:
+) -> tuple[list[Any], list[dict[str, int]]]:
     """`evaluate_pool` of each pool (in the order of `pools`) with the algorithm `build()`
-    returns (a picklable callable: each worker builds its own), in up to `workers` processes."""
+    returns, in up to `workers` processes; with the counts (`counts_of`) of the policy each
+    pool was tested with, which differ only where a checkpoint was replaced meanwhile."""
     from hcp_bench.runner.evaluation import PoolResult
 
-    work = functools.partial(_evaluation_of, build, split, task, evaluation)
-    results = dict(in_workers(work, pools, workers, report))
-    return [PoolResult.from_dict(results[pool]) for pool in pools]
+    work = functools.partial(_evaluation_of, split, task, evaluation)
+    done = dict(in_workers(build, work, pools, workers, report))
+    return [PoolResult.from_dict(done[pool][0]) for pool in pools], [done[pool][1] for pool in pools]
 
 
-def _evaluation_of(build: Callable[[], Any], split: str, task: str, evaluation: dict[str, Any], pool: str) -> dict:
+def _evaluation_of(split: str, task: str, evaluation: dict[str, Any], policy, pool: str) -> tuple[dict, dict]:
     from hcp_bench.runner.evaluation import evaluate_pool
 
-    algorithm = build()
-    try:
-        return evaluate_pool(algorithm, split, pool, task, **evaluation).to_dict()
-    finally:
-        _close(algorithm)
+    return evaluate_pool(policy, split, pool, task, **evaluation).to_dict(), counts_of(policy)
 
 
 def tested_policy_of(directory: str | Path, device: str = "auto"):
-    """The policy a run's final test tests (for `evaluate_in_workers`' `build`)."""
+    """The policy a run's final test tests."""
     from hcp_bench.runner.train import load_run
 
     return load_run(directory, device=device, tested=True)[0]
-
-
-def _close(algorithm) -> None:
-    if hasattr(algorithm, "close"):  # PPO's actor processes
-        algorithm.close()

@@ -224,8 +224,9 @@ class RunRequest:
     overrides: tuple[str, ...] = ()
     """`FIELD=VALUE` changes to the preset's config (`--set`), applied in order."""
     test_workers: int = 1
-    """Processes testing the final test's pools side by side (`pool_workers`). Where the run
-    goes, not what it is (the results are the same): `run.json` does not record it."""
+    """Processes testing the final test's pools side by side (`pool_workers`): how the run is
+    tested, not what it is (the results are the same), so not part of its identity (only the
+    command lines in `run.json` show it)."""
 
     @property
     def directory(self) -> Path:
@@ -747,7 +748,9 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         from hcp_bench.runner.pool_workers import final_test_in_workers
 
         final_test_in_workers(directory, request, plan.task, to_run, request.test_workers, report)
-        in_workers = set(to_run)  # each read back below, or tested here where its file does not name this policy
+        in_workers = {pool for pool in to_run if stored_result(policy, request, plan.task, pool, directory)}
+        for pool in sorted(set(to_run) - in_workers, key=to_run.index):
+            report(f"{pool}: no result of its worker names the policy tested here; testing it here")
     tests = [  # a pool with no result yet is looked up again: a sweep's other run may have tested it since
         tested(
             policy,

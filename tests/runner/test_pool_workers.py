@@ -37,8 +37,26 @@ def test_the_final_test_in_two_worker_processes_equals_the_one_in_the_run_itself
     evaluate = ["eval", "--run", str(directory), "--pool", "test:E,test:A", "--trials", "1", "--robots", "2", "--json"]
     assert main(evaluate) == 0
     here = json.loads(capsys.readouterr().out)
+    monkeypatch.setattr(hcp_bench.runner, "evaluate_pool", not_here)  # what eval calls in its own process
     assert main([*evaluate, "--workers", "2"]) == 0
     assert json.loads(capsys.readouterr().out) == here
+
+
+def test_a_pool_its_worker_left_no_result_for_is_tested_by_the_run_itself(tmp_path, capsys, monkeypatch):
+    import hcp_bench.runner.pool_workers as pool_workers
+
+    def a_worker_that_wrote_only_the_last(directory, request, task, pools, workers, report):
+        pool_workers._final_test_of(directory, request, task, pool_workers.tested_policy_of(directory), pools[-1])
+
+    monkeypatch.setattr(pool_workers, "final_test_in_workers", a_worker_that_wrote_only_the_last)
+    argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
+    assert main([*argv, "--test-workers", "2"]) == 0
+    pools = list(evaluation.pools_to_test("reacher-E"))
+    out = capsys.readouterr().out
+    assert all(f"{pool}: no result of its worker names the policy tested here" in out for pool in pools[:-1])
+    assert f"{pools[-1]}: no result" not in out
+    results = json.loads((tmp_path / "zero-action-reacher-E-seed0" / "evaluation.json").read_text())["results"]
+    assert [result["pool"] for result in results] == pools
 
 
 def test_eval_of_a_row_that_learns_nothing_in_worker_processes_equals_it_in_one(capsys, monkeypatch):

@@ -8,6 +8,7 @@ import pytest
 import hcp_bench.runner
 from hcp_bench.cli import main
 from hcp_bench.runner import evaluation
+from hcp_bench.runner.train import counts_of
 
 
 def not_here(algorithm, split, pool, *args, **kwargs):
@@ -85,3 +86,23 @@ def test_a_run_request_with_no_test_workers_is_refused():
 
     with pytest.raises(ValueError, match="--test-workers 0: expected 1 or more processes"):
         plan_run(RunRequest(algorithm="zero-action", split="reacher-E", test_workers=0))
+
+
+def test_eval_refuses_pools_tested_with_a_checkpoint_replaced_meanwhile(tmp_path, capsys, monkeypatch):
+    import hcp_bench.runner.pool_workers as pool_workers
+
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+
+    def a_later_checkpoint_for_test_a(build, split, pools, task, workers, report, **evaluation_settings):
+        policy = build()
+        results = [evaluation.evaluate_pool(policy, split, pool, task, **evaluation_settings) for pool in pools]
+        counts = counts_of(policy)
+        return results, [{**counts, "episodes": 7} if pool == "test:A" else counts for pool in pools]
+
+    monkeypatch.setattr(pool_workers, "evaluate_in_workers", a_later_checkpoint_for_test_a)
+    capsys.readouterr()
+    evaluate = ["eval", "--run", str(directory), "--pool", "test:E,test:A", "--trials", "1", "--robots", "2"]
+    assert main([*evaluate, "--workers", "2"]) == 2
+    assert "its checkpoint was replaced while test:A were tested" in capsys.readouterr().err

@@ -93,7 +93,8 @@ def final_test_in_workers(
 def _final_test_of(directory: Path, request: RunRequest, task: str, policy, pool: str) -> None:
     from hcp_bench.runner.train import tested
 
-    tested(policy, request, task, pool, None, report=lambda line: None, directory=directory)
+    report = functools.partial(print, flush=True)  # a line a minute with the pool and its time left
+    tested(policy, request, task, pool, None, report=report, directory=directory)
 
 
 def evaluate_in_workers(

@@ -269,7 +269,8 @@ def _eval(args: argparse.Namespace) -> None:
                 print(line, file=sys.stderr, flush=True)
 
         results, policies = evaluate_in_workers(build, split, pools, task, args.workers, report, **evaluation)
-        changed = [pool for pool, counts in zip(pools, policies) if tested and counts != counts_of(algorithm)]
+        expected = counts_of(algorithm)
+        changed = [pool for pool, counts in zip(pools, policies) if tested and counts != expected]
         if changed:  # the run wrote a new checkpoint while its workers loaded it (it is still training)
             raise UserError(
                 f"{args.run_dir}: its checkpoint was replaced while {', '.join(changed)} were tested "
@@ -277,12 +278,13 @@ def _eval(args: argparse.Namespace) -> None:
             )
         if not args.json:
             print("\n".join(result.summary() for result in results), flush=True)
-    for pool in pools if not results else ():
-        with _episode_progress(pool, args.trials * args.robots, quiet=args.json or args.quiet) as progress:
-            result = evaluate_pool(algorithm, split, pool, task, progress=progress, **evaluation)
-        results.append(result)
-        if not args.json:
-            print(result.summary(), flush=True)
+    else:
+        for pool in pools:
+            with _episode_progress(pool, args.trials * args.robots, quiet=args.json or args.quiet) as progress:
+                result = evaluate_pool(algorithm, split, pool, task, progress=progress, **evaluation)
+            results.append(result)
+            if not args.json:
+                print(result.summary(), flush=True)
     if args.json:
         tested_json = {"tested": tested} if tested else {}  # which checkpoint of a run, at which counts
         data = {"algorithm": algorithm.name, **tested_json, "results": [r.to_dict() for r in results]}

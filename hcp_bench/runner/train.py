@@ -748,8 +748,9 @@ def _continue(algorithm: Algorithm, plan: RunPlan, directory: Path, rows: list[d
         from hcp_bench.runner.pool_workers import final_test_in_workers
 
         final_test_in_workers(directory, request, plan.task, to_run, request.test_workers, report)
-        in_workers = {pool for pool in to_run if stored_result(policy, request, plan.task, pool, directory)}
-        for pool in sorted(set(to_run) - in_workers, key=to_run.index):
+        stored = {pool: stored[pool] or stored_result(policy, request, plan.task, pool, directory) for pool in pools}
+        in_workers = {pool for pool in to_run if stored[pool] is not None}
+        for pool in (pool for pool in to_run if pool not in in_workers):
             report(f"{pool}: no result of its worker names the policy tested here; testing it here")
     tests = [  # a pool with no result yet is looked up again: a sweep's other run may have tested it since
         tested(

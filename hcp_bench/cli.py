@@ -268,7 +268,8 @@ def _eval(args: argparse.Namespace) -> None:
             if not (args.json or args.quiet):
                 print(line, file=sys.stderr, flush=True)
 
-        results, policies = evaluate_in_workers(build, split, pools, task, args.workers, report, **evaluation)
+        lines = not (args.json or args.quiet)  # each worker's pool every 100 episodes
+        results, policies = evaluate_in_workers(build, split, pools, task, args.workers, report, lines, **evaluation)
         expected = counts_of(algorithm)
         changed = [pool for pool, counts in zip(pools, policies) if tested and counts != expected]
         if changed:  # the run wrote a new checkpoint while its workers loaded it (it is still training)
@@ -294,8 +295,10 @@ def _eval(args: argparse.Namespace) -> None:
 @contextmanager
 def _episode_progress(pool: str, total: int, quiet: bool) -> Iterator:
     """`evaluate_pool`'s progress on stderr: a bar (tqdm) on a terminal, else a line every 100
-    episodes; nothing with --json or --quiet."""
+    episodes (`episode_line`, as eval's workers print); nothing with --json or --quiet."""
     from tqdm import tqdm
+
+    from hcp_bench.runner.pool_workers import episode_line
 
     if quiet:
         yield None
@@ -305,8 +308,8 @@ def _episode_progress(pool: str, total: int, quiet: bool) -> Iterator:
 
         def report(done: int, total: int) -> None:
             progress_bar.update(done - progress_bar.n)
-            if not bar and (done % 100 == 0 or done == total):
-                print(f"  {pool}: {done}/{total} episodes", file=sys.stderr, flush=True)
+            if not bar:
+                episode_line(pool, done, total)
 
         yield report
 

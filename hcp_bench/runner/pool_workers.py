@@ -20,6 +20,7 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
+import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -104,22 +105,33 @@ def evaluate_in_workers(
     task: str,
     workers: int,
     report: Callable[[str], None] = print,
+    episode_lines: bool = False,
     **evaluation: Any,
 ) -> tuple[list[Any], list[dict[str, int]]]:
     """`evaluate_pool` of each pool (in the order of `pools`) with the algorithm `build()`
     returns, in up to `workers` processes; with the counts (`counts_of`) of the policy each
-    pool was tested with, which differ only where a checkpoint was replaced meanwhile."""
+    pool was tested with, which differ only where a checkpoint was replaced meanwhile.
+    With `episode_lines`, each worker prints its pool's `episode_line`s on stderr."""
     from hcp_bench.runner.evaluation import PoolResult
 
-    work = functools.partial(_evaluation_of, split, task, evaluation)
+    work = functools.partial(_evaluation_of, split, task, episode_lines, evaluation)
     done = dict(in_workers(build, work, pools, workers, report))
     return [PoolResult.from_dict(done[pool][0]) for pool in pools], [done[pool][1] for pool in pools]
 
 
-def _evaluation_of(split: str, task: str, evaluation: dict[str, Any], policy, pool: str) -> tuple[dict, dict]:
+def _evaluation_of(
+    split: str, task: str, episode_lines: bool, evaluation: dict[str, Any], policy, pool: str
+) -> tuple[dict, dict]:
     from hcp_bench.runner.evaluation import evaluate_pool
 
-    return evaluate_pool(policy, split, pool, task, **evaluation).to_dict(), counts_of(policy)
+    progress = functools.partial(episode_line, pool) if episode_lines else None
+    return evaluate_pool(policy, split, pool, task, progress=progress, **evaluation).to_dict(), counts_of(policy)
+
+
+def episode_line(pool: str, done: int, total: int) -> None:
+    """`evaluate_pool`'s progress as plain lines on stderr: one every 100 episodes and at the end."""
+    if done % 100 == 0 or done == total:
+        print(f"  {pool}: {done}/{total} episodes", file=sys.stderr, flush=True)
 
 
 def tested_policy_of(directory: str | Path, device: str = "auto"):

@@ -7,7 +7,7 @@ import pytest
 
 import hcp_bench.runner
 from hcp_bench.cli import main
-from hcp_bench.runner import evaluation
+from hcp_bench.runner import evaluation, pool_workers
 from hcp_bench.runner.train import counts_of
 
 
@@ -44,15 +44,21 @@ def test_the_final_test_in_two_worker_processes_equals_the_one_in_the_run_itself
 
 
 def test_a_pool_its_worker_left_no_result_for_is_tested_by_the_run_itself(tmp_path, capsys, monkeypatch):
-    import hcp_bench.runner.pool_workers as pool_workers
-
     def a_worker_that_wrote_only_the_last(directory, request, task, pools, workers, report):
         pool_workers._final_test_of(directory, request, task, pool_workers.tested_policy_of(directory), pools[-1])
 
+    tested, evaluate_pool = [], evaluation.evaluate_pool
+
+    def counted(algorithm, split, pool, *args, **kwargs):
+        tested.append(pool)
+        return evaluate_pool(algorithm, split, pool, *args, **kwargs)
+
     monkeypatch.setattr(pool_workers, "final_test_in_workers", a_worker_that_wrote_only_the_last)
+    monkeypatch.setattr(evaluation, "evaluate_pool", counted)
     argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
     assert main([*argv, "--test-workers", "2"]) == 0
     pools = list(evaluation.pools_to_test("reacher-E"))
+    assert tested == [pools[-1], *pools[:-1]]  # the worker's pool once, by the worker
     out = capsys.readouterr().out
     assert all(f"{pool}: no result of its worker names the policy tested here" in out for pool in pools[:-1])
     assert f"{pools[-1]}: no result" not in out
@@ -89,13 +95,12 @@ def test_a_run_request_with_no_test_workers_is_refused():
 
 
 def test_eval_refuses_pools_tested_with_a_checkpoint_replaced_meanwhile(tmp_path, capsys, monkeypatch):
-    import hcp_bench.runner.pool_workers as pool_workers
 
     argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]
     assert main(argv) == 0
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
 
-    def a_later_checkpoint_for_test_a(build, split, pools, task, workers, report, **evaluation_settings):
+    def a_later_checkpoint_for_test_a(build, split, pools, task, workers, report, lines, **evaluation_settings):
         policy = build()
         results = [evaluation.evaluate_pool(policy, split, pool, task, **evaluation_settings) for pool in pools]
         counts = counts_of(policy)
@@ -106,3 +111,22 @@ def test_eval_refuses_pools_tested_with_a_checkpoint_replaced_meanwhile(tmp_path
     evaluate = ["eval", "--run", str(directory), "--pool", "test:E,test:A", "--trials", "1", "--robots", "2"]
     assert main([*evaluate, "--workers", "2"]) == 2
     assert "its checkpoint was replaced while test:A were tested" in capsys.readouterr().err
+
+
+def test_eval_workers_print_each_pools_episode_lines_as_one_process_does(capfd, monkeypatch):
+    evaluate = ["eval", "--algo", "zero-action", "--split", "reacher-E", "--trials", "1", "--robots", "2"]
+    evaluate += ["--pool", "test:A,test:E"]
+    assert main(evaluate) == 0  # capfd is no terminal: plain lines
+    here = [line for line in capfd.readouterr().err.splitlines() if "episodes" in line]
+    assert here == ["  test:A: 2/2 episodes", "  test:E: 2/2 episodes"]
+    monkeypatch.setattr(hcp_bench.runner, "evaluate_pool", not_here)  # the lines come from the workers
+    assert main([*evaluate, "--workers", "2"]) == 0
+    assert sorted(line for line in capfd.readouterr().err.splitlines() if "episodes" in line) == here
+    assert main([*evaluate, "--workers", "2", "--quiet"]) == 0
+    assert "episodes" not in capfd.readouterr().err
+
+
+def test_an_episode_line_every_100_episodes_and_at_the_end(capsys):
+    for done in range(1, 251):
+        pool_workers.episode_line("test:E", done, 250)
+    assert capsys.readouterr().err.splitlines() == [f"  test:E: {n}/250 episodes" for n in (100, 200, 250)]

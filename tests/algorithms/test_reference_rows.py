@@ -8,6 +8,7 @@ import pytest
 import hcp_bench  # noqa: F401  (registers the env ids)
 from hcp_bench.algorithms import Budget, get_algorithm, registrations
 from hcp_bench.envs.hopper import zero_action_return
+from hcp_bench.runner.train import counts_of
 from hcp_bench.wrappers import HardwareObservation
 from tests.conftest import nominal_spec
 
@@ -44,9 +45,15 @@ def test_each_algorithm_trains_saves_loads_and_acts(name, tmp_path):
     path = algorithm.save(tmp_path / f"{name}.pt")
     restored = algorithm_class.load(path, factory)
     assert restored.seed == 3 and restored.config == algorithm.config
-    restored.train(Budget(episodes=1))  # resumes
     env = factory()
     observation, _ = env.reset(seed=0)
+    trained = counts_of(algorithm)  # {} for a plug-in that does not count (sb3-sac-her)
+    if algorithm_class.learns:  # the trained policy itself came back, not a fresh one from its config
+        assert counts_of(restored) == trained and trained.get("episodes", 1) >= 1
+        np.testing.assert_array_equal(restored.agent(env).act(observation), algorithm.agent(env).act(observation))
+    restored.train(Budget(episodes=1))  # resumes
+    if algorithm_class.learns and trained:
+        assert counts_of(restored)["episodes"] > trained["episodes"]
     action = restored.agent(env).act(observation)
     assert env.action_space.contains(np.asarray(action, dtype=np.float32))
     env.close()

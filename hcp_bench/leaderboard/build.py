@@ -149,8 +149,24 @@ def check_results(path: Path, results: Any) -> None:
                 raise broken(f"a trial of {result['pool']} lacks {sorted(TRIAL_NEEDS)} or its robots")
 
 
-def config_sha256(config: dict[str, Any]) -> str:
-    return hashlib.sha256(json.dumps(config, sort_keys=True).encode()).hexdigest()
+def config_sha256(config: dict[str, Any], added: dict[str, Any] | None = None) -> str:
+    """SHA-256 of `config` as sorted JSON, leaving out each field added to its class since
+    (`added`, the class's `FIELDS_ADDED`) where it holds the value that configs recorded before
+    the field ran with: a run recorded before a field came and one recorded after it, at that
+    value, are one row, and a field added later leaves every row's hash as it was."""
+    added = added or {}
+    same = {name: value for name, value in config.items() if name not in added or value != added[name]}
+    return hashlib.sha256(json.dumps(same, sort_keys=True).encode()).hexdigest()
+
+
+def fields_added(algorithm: str) -> dict[str, Any]:
+    """The `FIELDS_ADDED` of `algorithm`'s config class; none where it is not installed."""
+    from hcp_bench.algorithms import get_algorithm
+
+    try:
+        return dict(getattr(get_algorithm(algorithm).Config, "FIELDS_ADDED", {}))
+    except (ValueError, LookupError):  # not installed here
+        return {}
 
 
 def interquartile_mean(scores: np.ndarray) -> float:
@@ -211,7 +227,7 @@ def run_key_fields(run: dict[str, Any]) -> dict[str, Any]:
         "preset": run["preset"],
         "budget_episodes": budget.get("episodes"),
         "budget_steps": budget.get("steps"),
-        "config_sha256": config_sha256(run.get("config", {})),
+        "config_sha256": config_sha256(run.get("config", {}), fields_added(run["algorithm"])),
         "test_policy": (run.get("protocol") or {}).get("test_policy", KEY_DEFAULTS["test_policy"]),
         "split_sha256": run.get("split_sha256"),
         "bank_sha256": run.get("bank_sha256"),

@@ -2,6 +2,7 @@
 independent computation, provenance, merging under a lock, and export."""
 
 import csv
+import hashlib
 import json
 import multiprocessing
 import re
@@ -88,6 +89,25 @@ def test_another_config_or_algorithm_is_another_row(tmp_path):
     _fake_run(tmp_path, "c", 0, [0.5], algorithm="ddpg-her")
     rows = leaderboard_rows(tmp_path)
     assert len(rows) == 3 and len({row["config_sha256"] for row in rows}) == 2
+
+
+def test_a_run_recorded_before_a_field_came_shares_the_row_of_one_at_the_value_it_ran_with(tmp_path):
+    """`decay_biases` came on 2026-12-18; runs before it decayed the critic's biases, as `cpu`
+    does today (its `FIELDS_ADDED`), so today's `cpu` run and one recorded without the field are
+    one row; `decay_biases=False` (as `paper`) is another, and so is any other field's change."""
+    today = _today_cpu("hcp-e")
+    assert today["decay_biases"] is True
+    before = {name: value for name, value in today.items() if name != "decay_biases"}
+    _fake_run(tmp_path, "today", 0, [0.5], config=today)
+    _fake_run(tmp_path, "before", 1, [0.7], config=before)
+    _fake_run(tmp_path, "spared", 2, [0.5], config={**today, "decay_biases": False})
+    _fake_run(tmp_path, "lr", 3, [0.5], config={**before, "actor_lr": 1e-4})
+    rows = {row["seed_list"]: row for row in leaderboard_rows(tmp_path)}
+    assert set(rows) == {"0 1", "2", "3"}
+    # the hash leaves out the fields added since at the values they were added with
+    assert (today["learn_during_warmup"], today["achieved_goal_input"]) == (True, False)
+    hashed = {name: value for name, value in before.items() if name != "learn_during_warmup"}
+    assert rows["0 1"]["config_sha256"] == hashlib.sha256(json.dumps(hashed, sort_keys=True).encode()).hexdigest()
 
 
 def _build_many(runs, out, times):

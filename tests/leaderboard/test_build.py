@@ -9,11 +9,11 @@ import re
 
 import numpy as np
 import pytest
-from scipy.stats import trim_mean
 
 from hcp_bench.cli import main
 from hcp_bench.leaderboard import COLUMNS, build, export, leaderboard_rows
 from hcp_bench.leaderboard.export import collected_rows
+from hcp_bench.robots.splits import split_sha256
 
 
 def _today_cpu(algorithm):
@@ -74,13 +74,22 @@ def test_a_row_pools_the_seeds_trials_and_gives_the_iqm_with_its_interval(tmp_pa
     seed_means = [np.mean(scores) for scores in SEEDS.values()]
     assert row["seeds"] == 4 and row["seed_list"] == "0 1 2 3"
     assert row["mean"] == pytest.approx(np.mean(trials)) and row["std"] == pytest.approx(np.std(trials))
-    assert row["iqm"] == pytest.approx(trim_mean(seed_means, 0.25))
-    assert min(seed_means) - 1e-6 <= row["iqm_low"] <= row["iqm"] <= row["iqm_high"] <= max(seed_means) + 1e-6
+    assert sorted(seed_means) == pytest.approx([0.3, 0.55, 0.8, 0.8])
+    assert row["iqm"] == pytest.approx((0.55 + 0.8) / 2)  # a quarter trimmed at each end: the middle two
+    assert min(seed_means) - 1e-6 <= row["iqm_low"] < row["iqm"] < row["iqm_high"] <= max(seed_means) + 1e-6
     assert row["wall_seconds"] == pytest.approx(150.0) and row["date"] == "2026-12-13T00:00:00+00:00"
     assert row["command"].endswith("--episodes 100 --seed N (N in 0 1 2 3)")
     assert (row["budget_episodes"], row["budget_steps"]) == (100, None)
     assert (row["trained_episodes"], row["trained_steps"]) == (100, 20_500)  # both counted, the seeds' mean
     assert set(row) == set(COLUMNS)
+
+
+def test_below_four_seeds_the_iqm_trims_none(tmp_path):
+    for seed, scores in {0: [0.2], 1: [0.5], 2: [0.9]}.items():
+        _fake_run(tmp_path, f"hcp-e-seed{seed}", seed, scores)
+    (row,) = leaderboard_rows(tmp_path)
+    assert row["iqm"] == pytest.approx((0.2 + 0.5 + 0.9) / 3)
+    assert 0.2 - 1e-6 <= row["iqm_low"] < row["iqm"] < row["iqm_high"] <= 0.9 + 1e-6
 
 
 def test_another_config_or_algorithm_is_another_row(tmp_path):
@@ -162,6 +171,8 @@ def test_export_writes_csv_or_markdown_and_names_a_missing_board(tmp_path, capsy
     _fake_run(tmp_path / "runs", "a", 0, [0.25, 0.75])
     assert main(["leaderboard", "build", "--runs", str(tmp_path / "runs"), "--out", str(tmp_path / "boards")]) == 0
     assert export(tmp_path / "boards", tmp_path / "all.csv") == 1
+    with (tmp_path / "all.csv").open() as exported, (tmp_path / "boards" / "reacher.csv").open() as board:
+        assert list(csv.DictReader(exported)) == list(csv.DictReader(board))
     markdown_path = tmp_path / "board.md"
     argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards"), "--csv", str(markdown_path)]
     assert main([*argv, "--format", "md", "--task", "reacher"]) == 0
@@ -183,7 +194,9 @@ def test_a_real_run_becomes_a_row(tmp_path, capsys):
     evaluations = [json.loads((runs / f"zero-action-hopper-seed{s}" / "evaluation.json").read_text()) for s in (0, 1)]
     assert float(row["mean"]) == pytest.approx(np.mean([e["results"][0]["mean"] for e in evaluations]), rel=1e-5)
     assert row["metric"] == "return" and row["seeds"] == "2" and row["pool"] == "test:hopper"
-    assert row["split_sha256"] and row["git_commit"]
+    recorded = json.loads((runs / "zero-action-hopper-seed0" / "run.json").read_text())
+    assert row["split_sha256"] == split_sha256("hopper") == recorded["split_sha256"]
+    assert row["git_commit"] == recorded["git_commit"] and row["git_commit"]
 
 
 def test_the_command_names_protocol_settings_off_the_preset_and_wall_time_falls_back_to_progress(tmp_path):
@@ -477,6 +490,8 @@ def test_a_board_from_before_a_column_was_added_is_still_merged_and_exported(tmp
         writer.writeheader()
         writer.writerows(rows)
     assert export(tmp_path / "boards", tmp_path / "all.csv") == 1
+    with (tmp_path / "all.csv").open() as exported, (tmp_path / "boards" / "reacher.csv").open() as board:
+        assert list(csv.DictReader(exported)) == list(csv.DictReader(board))
     build(tmp_path / "runs", tmp_path / "boards")
     (row,) = collected_rows(tmp_path / "boards")
     assert row["trained_episodes"] == "100"

@@ -7,9 +7,11 @@ import gymnasium
 import numpy as np
 import pytest
 import torch
+from hcp_baselines.ppo.rollout import flat_observation
 
 import hcp_bench  # noqa: F401  (registers the env ids)
 from hcp_bench.algorithms import Budget, get_algorithm
+from hcp_bench.encoding import dynamics_encoding, lengths_encoding
 from hcp_bench.wrappers import HardwareObservation
 from tests.conftest import nominal_spec
 
@@ -131,6 +133,15 @@ def test_ppo_dyn_sees_the_true_lengths_and_dynamics():
     assert algorithm.input_dim == 11 + 10 + 28
     algorithm.train(Budget(steps=1))
     algorithm.close()
+    spec = nominal_spec("hopper")
+    env = HardwareObservation(_hopper(), ppo_dyn.hardware)
+    observation, _ = env.reset(seed=0)
+    inputs = flat_observation(observation)  # what the policy reads
+    true = np.concatenate([lengths_encoding(spec), dynamics_encoding(spec)])
+    np.testing.assert_allclose(inputs[11:], true, rtol=1e-6)
+    other = {**observation, "hardware": observation["hardware"] * 1.5}
+    assert not np.allclose(algorithm.act(observation), algorithm.act(other))  # and acts on them
+    env.close()
 
 
 def test_hcp_i_ppo_trains_its_vectors_with_the_loss_and_adapts_new_robots_alone():
@@ -165,6 +176,12 @@ def test_hcp_i_ppo_updates_a_robot_without_a_vector_with_the_mean_it_acted_with(
     acted = _with_vectors(inputs, algorithm._table()[0], rows)  # what the actors appended
     updated = algorithm._inputs(torch.as_tensor(inputs), torch.as_tensor(rows))
     assert torch.allclose(updated.detach(), acted)  # row -1 took the last robot's (row 999) before
+    vectors, width = algorithm.embedding.vectors.detach(), algorithm.input_dim
+    assert torch.equal(updated[0, width:].detach(), vectors[4]) and torch.equal(
+        updated[2, width:].detach(), vectors[999]
+    )
+    assert torch.allclose(updated[1, width:].detach(), vectors.mean(dim=0))  # no vector: the mean of all
+    assert not updated[:, :width].detach().any()
     updated[1].sum().backward()
     assert algorithm.embedding.vectors.grad is None or not algorithm.embedding.vectors.grad.any()
     algorithm.close()

@@ -7,7 +7,7 @@ import pytest
 
 import hcp_bench.runner
 from hcp_bench.cli import main
-from hcp_bench.runner import evaluation, pool_workers
+from hcp_bench.runner import evaluation, pool_workers, train
 from hcp_bench.runner.train import counts_of
 
 
@@ -55,6 +55,7 @@ def test_a_pool_its_worker_left_no_result_for_is_tested_by_the_run_itself(tmp_pa
 
     monkeypatch.setattr(pool_workers, "final_test_in_workers", a_worker_that_wrote_only_the_last)
     monkeypatch.setattr(evaluation, "evaluate_pool", counted)
+    monkeypatch.setattr(train, "PLAIN_PROGRESS_SECONDS", 0.0)  # a worker's minute line at every episode
     argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
     assert main([*argv, "--test-workers", "2"]) == 0
     pools = list(evaluation.pools_to_test("reacher-E"))
@@ -62,6 +63,7 @@ def test_a_pool_its_worker_left_no_result_for_is_tested_by_the_run_itself(tmp_pa
     out = capsys.readouterr().out
     assert all(f"{pool}: no result of its worker names the policy tested here" in out for pool in pools[:-1])
     assert f"{pools[-1]}: no result" not in out
+    assert f"testing {pools[-1]}: episode 1/" in out  # the worker's line (only the worker tests it)
     results = json.loads((tmp_path / "zero-action-reacher-E-seed0" / "evaluation.json").read_text())["results"]
     assert [result["pool"] for result in results] == pools
 
@@ -130,3 +132,20 @@ def test_an_episode_line_every_100_episodes_and_at_the_end(capsys):
     for done in range(1, 251):
         pool_workers.episode_line("test:E", done, 250)
     assert capsys.readouterr().err.splitlines() == [f"  test:E: {n}/250 episodes" for n in (100, 200, 250)]
+
+
+def _nothing():
+    return None
+
+
+def _pool_or_failure(policy, pool):
+    if pool == "test:broken":
+        raise RuntimeError(f"{pool} broke in its worker")
+    return pool
+
+
+def test_a_workers_error_reaches_the_caller_with_its_message():
+    lines = []
+    with pytest.raises(RuntimeError, match="test:broken broke in its worker"):
+        list(pool_workers.in_workers(_nothing, _pool_or_failure, ["test:A", "test:broken"], 2, lines.append))
+    assert lines[0] == "testing 2 pools in 2 processes, a line as each is done: test:A, test:broken"

@@ -363,15 +363,26 @@ def test_overlapped_episodes_are_played_with_the_weights_from_one_episode_back(m
     assert moved  # the learner's steps did reach the process
 
 
-def test_hcp_i_plays_overlapped_episodes_with_its_learned_vectors():
+def test_hcp_i_plays_overlapped_episodes_with_its_learned_vectors(monkeypatch):
+    """Episode j is played with the vectors as the learner had them after j - 1 episodes, as
+    the actor's weights are (above), and those vectors move with the learning."""
     import dataclasses
 
+    from hcp_baselines.ddpg_her import collector
+
     hcp_i = get_algorithm("hcp-i")
-    algorithm = hcp_i(dataclasses.replace(hcp_i.preset("smoke"), overlap=True), _factory, seed=1)
-    state = algorithm._acting_state()
-    assert np.array_equal(state["vectors"], algorithm.embedding.vectors.detach().numpy())
-    algorithm.train(Budget(episodes=3))
-    assert algorithm.episodes == 3 and algorithm.buffer.size > 0
+    config = dataclasses.replace(hcp_i.preset("smoke"), overlap=True, warmup_episodes=0)
+    algorithm = hcp_i(config, _factory, seed=1)
+    sent, after = [], [algorithm.embedding.vectors.detach().clone().numpy()]
+    start = collector.EpisodeProcess.start
+    monkeypatch.setattr(
+        collector.EpisodeProcess, "start", lambda self, state, *a: (sent.append(state), start(self, state, *a))
+    )
+    algorithm.train(Budget(episodes=4), lambda p: after.append(algorithm.embedding.vectors.detach().clone().numpy()))
+    assert algorithm.episodes == 4 and algorithm.buffer.size > 0 and len(sent) == 4
+    for j, state in enumerate(sent):
+        np.testing.assert_array_equal(state["vectors"], after[max(j - 1, 0)], err_msg=f"episode {j}")
+    assert not np.array_equal(sent[0]["vectors"], sent[3]["vectors"])  # the learned vectors reached the process
 
 
 def test_hcp_e_world_plays_overlapped_episodes_storing_each_steps_vector():

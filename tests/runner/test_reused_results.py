@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from hcp_bench.algorithms import get_algorithm
+from hcp_bench.algorithms import Budget, get_algorithm
 from hcp_bench.runner import evaluate_pool, training_env_factory
 from hcp_bench.runner.train import REUSED_RESULTS, RunRequest, run_training
 
@@ -48,7 +48,13 @@ def test_nothing_is_reused_from_a_checkout_with_changes_or_for_a_learned_policy(
         run_training(RunRequest(algorithm="zero-action", split=split, out=tmp_path), report=lambda line: None)
     assert _evaluation(tmp_path, "zero-action", "reacher-H")["reused_pools"] == []
     assert not (tmp_path / REUSED_RESULTS).exists()
-    assert not get_algorithm("hcp-e").repeatable
+    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")  # clean, but a learned policy
+    learned = tmp_path / "learned"
+    for split in ("reacher-E", "reacher-H"):
+        request = RunRequest(algorithm="hcp-e", split=split, budget=Budget(episodes=1), out=learned)
+        run_training(request, report=lambda line: None)
+    assert _evaluation(learned, "hcp-e", "reacher-H")["reused_pools"] == []
+    assert not (learned / REUSED_RESULTS).exists()
 
 
 def test_the_time_left_counts_only_the_pools_still_to_run(tmp_path, monkeypatch):

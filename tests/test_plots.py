@@ -4,8 +4,10 @@ import json
 
 import numpy as np
 import pytest
+from matplotlib.collections import PolyCollection
 from PIL import Image
 
+from hcp_bench import plots
 from hcp_bench.cli import main
 from tests.leaderboard.test_build import _fake_run
 
@@ -48,7 +50,7 @@ def test_zero_shot_curves_come_from_the_runs_that_scored_the_pool(tmp_path, caps
     assert "no validation or test pool 'train'" in capsys.readouterr().err
 
 
-def test_damping_violins_show_each_damping_range(tmp_path):
+def test_damping_violins_show_each_damping_range(tmp_path, monkeypatch):
     pools = ["test:damping-0.01-2", "test:damping-2-10", "test:damping-40-50"]
     for seed in (0, 1):
         directory = _fake_run(tmp_path, f"hcp-e-{seed}", seed, [1.0])
@@ -57,9 +59,19 @@ def test_damping_violins_show_each_damping_range(tmp_path):
         trials = [{"robots": ["x"], "score": s, "distance": 0.0, "length": 40 + 10 * i} for i, s in enumerate([1, 0.9])]
         results = [{"pool": pool, "metric": "success", "trials": trials} for pool in pools]
         (directory / "evaluation.json").write_text(json.dumps({"results": results}))
-    out = tmp_path / "damping.png"
+    out, drawn = tmp_path / "damping.png", []
+    save = plots._save
+    monkeypatch.setattr(plots, "_save", lambda figure, path: (drawn.append(figure.axes), save(figure, path))[1])
     assert main(["plot", "damping", "--runs", str(tmp_path), "--out", str(out)]) == 0
     assert _drawn(out)
+    ((left, right),) = drawn
+    assert [label.get_text() for label in left.get_xticklabels()] == ["0.01-2", "2-10", "40-50"]
+    bodies = [collection for collection in left.collections if isinstance(collection, PolyCollection)]
+    spans = [(path.vertices[:, 1].min(), path.vertices[:, 1].max()) for body in bodies for path in body.get_paths()]
+    assert len(spans) == 3 and np.allclose(spans, (90.0, 100.0))  # a violin per pool over its trials: 90 and 100 %
+    assert [body.get_label() for body in bodies][0] == "hcp-e"
+    (line,) = right.get_lines()
+    np.testing.assert_allclose(line.get_ydata(), [45.0, 45.0, 45.0])  # mean episode length per pool
 
 
 @pytest.mark.parametrize(

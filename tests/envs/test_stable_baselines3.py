@@ -107,6 +107,8 @@ def test_sac_with_her_trains_and_relabels_with_the_envs_reward(hardware, one_tor
     expected = goal_reward(next_observations["achieved_goal"], observations["desired_goal"], penalty)
     np.testing.assert_allclose(batch.rewards.numpy()[:, 0], expected, atol=1e-5)
     np.testing.assert_array_equal(observations["desired_goal"], next_observations["desired_goal"])
+    goals = np.unique(observations["desired_goal"], axis=0)
+    assert len(goals) > 10  # relabelled: two episodes' own goals are two, their achieved goals many
     if hardware:
         assert np.abs(observations["hardware"]).sum(axis=1).min() > 0
         np.testing.assert_array_equal(observations["hardware"], next_observations["hardware"])

@@ -112,7 +112,9 @@ def test_eval_refuses_pools_tested_with_a_checkpoint_replaced_meanwhile(tmp_path
     capsys.readouterr()
     evaluate = ["eval", "--run", str(directory), "--pool", "test:E,test:A", "--trials", "1", "--robots", "2"]
     assert main([*evaluate, "--workers", "2"]) == 2
-    assert "its checkpoint was replaced while test:A were tested" in capsys.readouterr().err
+    captured = capsys.readouterr()
+    assert "its checkpoint was replaced while test:A were tested" in captured.err
+    assert captured.out == ""  # no result of either checkpoint printed
 
 
 def test_eval_workers_print_each_pools_episode_lines_as_one_process_does(capfd, monkeypatch):

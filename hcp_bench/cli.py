@@ -404,6 +404,7 @@ def _sweep(args: argparse.Namespace) -> None:
             zero_shot=_pool_list(args.zero_shot),
             test_policy=args.test_policy,
             overrides=args.set,
+            test_workers=args.test_workers,
         )
         check_sweep_options(
             args.backend, args.workers, args.retries, address=args.address, out=Path(args.out), boards=Path(args.boards)
@@ -729,6 +730,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--backend", choices=("local", "ray"), default="local", help="a process pool here, or Ray")
     sweep.add_argument("--address", help="a Ray cluster's address (default: start a local Ray instance)")
     sweep.add_argument("--workers", type=int, default=2, help="runs at once (local processes, or local Ray CPUs)")
+    sweep.add_argument(
+        "--test-workers",
+        type=_workers,
+        default=1,
+        metavar="N",
+        help="processes testing each run's final test pools side by side, as run's (with --workers W, "
+        "up to W x N processes at once)",
+    )
     sweep.add_argument("--retries", type=int, default=1, help="tries again from the checkpoint after a failure")
     sweep.add_argument("--out", default="runs", help="folder of run directories")
     sweep.add_argument("--boards", default="leaderboards", help="folder of the leaderboards built at the end")

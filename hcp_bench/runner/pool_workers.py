@@ -20,6 +20,7 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
+import pickle
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -86,16 +87,27 @@ def final_test_in_workers(
     """Tests `pools` of the run in `directory` in up to `workers` processes, each writing its
     pools to the run's `tested/`."""
     build = functools.partial(tested_policy_of, directory, request.device)
-    work = functools.partial(_final_test_of, directory, request, task)
+    work = functools.partial(_final_test_of, directory, request, task, _worker_report(report))
     for _ in in_workers(build, work, pools, workers, report):
         pass
 
 
-def _final_test_of(directory: Path, request: RunRequest, task: str, policy, pool: str) -> None:
+def _final_test_of(directory: Path, request: RunRequest, task: str, report, policy, pool: str) -> None:
     from hcp_bench.runner.train import tested
 
-    report = functools.partial(print, flush=True)  # a line a minute with the pool and its time left
-    tested(policy, request, task, pool, None, report=report, directory=directory)
+    tested(policy, request, task, pool, None, report=report, directory=directory)  # a line a minute
+
+
+def _worker_report(report: Callable[[str], None]) -> Callable[[str], None]:
+    """What a worker reports its pool's minute lines with: the run's own `report` where it can
+    go to another process (a sweep's run log), else `print`, flushed at each line."""
+    if report is not print:
+        try:
+            pickle.dumps(report)
+            return report
+        except Exception:  # noqa: BLE001 - a closure or a bound method of something that stays here
+            pass
+    return functools.partial(print, flush=True)
 
 
 def evaluate_in_workers(

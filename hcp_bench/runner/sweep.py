@@ -69,11 +69,13 @@ def sweep_requests(
     zero_shot: Sequence[str] = (),
     test_policy: str | None = None,
     overrides: Sequence[str] = (),
+    test_workers: int = 1,
 ) -> list[RunRequest]:
     """Every combination, checked (unknown algorithm, split, task or preset, a test pool a
     split lacks, a `--set` field an algorithm lacks: a ValueError). `zero_shot` pools are
     scored as each run trains (`held-out`: each split's own held-out pool); `test_policy`
-    (None: the preset's) is what each run's final test tests; `overrides` are every run's `--set`."""
+    (None: the preset's) is what each run's final test tests; `overrides` are every run's `--set`;
+    each run tests its final test's pools in `test_workers` processes (`pool_workers`)."""
     from hcp_bench.runner.train import PROTOCOLS, plan_run
 
     for kind, names in (("algorithm", algorithms), ("split", splits)):
@@ -97,6 +99,7 @@ def sweep_requests(
                     task=task,
                     protocol=protocol,
                     overrides=tuple(overrides),
+                    test_workers=test_workers,
                     **({"budget": budget} if budget is not None else {}),
                 )
                 planned = plan_run(request).request  # fails here, before anything runs, on a bad name
@@ -138,7 +141,7 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
             if (directory / "evaluation.json").exists():
                 return {"directory": str(directory), "status": "done before"}
             if (directory / "run.json").exists():
-                resume(directory, report=log)
+                resume(directory, report=log, test_workers=request.test_workers)
             else:
                 run_training(request, report=log)
             return {"directory": str(directory), "status": "finished", "attempts": attempt + 1}

@@ -387,11 +387,14 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
         return _continue(algorithm, plan, directory, [], report, bar)
 
 
-def resume(directory: str | Path, report: Callable[[str], None] = print, bar: bool = False) -> Path:
-    """Continues the run in `directory` from its last checkpoint to its budget, then tests it.
+def resume(
+    directory: str | Path, report: Callable[[str], None] = print, bar: bool = False, test_workers: int = 1
+) -> Path:
+    """Continues the run in `directory` from its last checkpoint to its budget, then tests it
+    (its pools in `test_workers` processes).
 
     A run killed before its first checkpoint starts again from the beginning."""
-    return continue_run(reopen(directory), report, bar)
+    return continue_run(reopen(directory, test_workers=test_workers), report, bar)
 
 
 @dataclass(frozen=True)

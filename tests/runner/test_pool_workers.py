@@ -45,7 +45,8 @@ def test_the_final_test_in_two_worker_processes_equals_the_one_in_the_run_itself
 
 def test_a_pool_its_worker_left_no_result_for_is_tested_by_the_run_itself(tmp_path, capsys, monkeypatch):
     def a_worker_that_wrote_only_the_last(directory, request, task, pools, workers, report):
-        pool_workers._final_test_of(directory, request, task, pool_workers.tested_policy_of(directory), pools[-1])
+        policy = pool_workers.tested_policy_of(directory)
+        pool_workers._final_test_of(directory, request, task, report, policy, pools[-1])
 
     tested, evaluate_pool = [], evaluation.evaluate_pool
 
@@ -151,3 +152,13 @@ def test_a_workers_error_reaches_the_caller_with_its_message():
     with pytest.raises(RuntimeError, match="test:broken broke in its worker"):
         list(pool_workers.in_workers(_nothing, _pool_or_failure, ["test:A", "test:broken"], 2, lines.append))
     assert lines[0] == "testing 2 pools in 2 processes, a line as each is done: test:A, test:broken"
+
+
+def test_a_workers_lines_go_to_the_runs_report_where_it_can_travel_else_to_print(tmp_path):
+    from hcp_bench.runner.sweep import _Log
+
+    log = _Log(tmp_path / "sweep.log")
+    assert pool_workers._worker_report(log) is log  # a sweep's run log: the workers append to it
+    for report in (print, lambda line: None):  # a closure stays in its process
+        printed = pool_workers._worker_report(report)
+        assert printed.func is print and printed.keywords == {"flush": True}

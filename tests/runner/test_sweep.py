@@ -148,6 +148,20 @@ def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_boa
     assert "holds a run made otherwise (budget steps 1 there, 2 asked)" in capsys.readouterr().err
 
 
+def test_a_sweep_tests_each_runs_pools_in_test_workers_with_the_same_results(tmp_path):
+    """`--test-workers 2`: each run's nine pools in two processes, which write their lines to the
+    run's sweep log as the run does, and the results of one process."""
+    argv = ["sweep", "--algos", "zero-action", "--splits", "reacher-E", "--workers", "1"]
+    for name, extra in (("one", []), ("two", ["--test-workers", "2"])):
+        assert main([*argv, *extra, "--out", str(tmp_path / name), "--boards", str(tmp_path / f"{name}-boards")]) == 0
+    one, two = (tmp_path / name / "zero-action-reacher-E-seed0" for name in ("one", "two"))
+    results = [json.loads((run / "evaluation.json").read_text())["results"] for run in (one, two)]
+    assert results[0] == results[1] and len(results[0]) == 9
+    log = (two / "sweep.log").read_text()
+    assert "testing 9 pools in 2 processes" in log and "(9/9 pools)" in log
+    assert "in 2 processes" not in (one / "sweep.log").read_text()
+
+
 def test_a_hopper_sweep_without_the_floor_says_so_once_at_its_end(tmp_path, capsys):
     argv = ["sweep", "--algos", "random", "--splits", "hopper", "--seeds", "0-1", "--steps", "1", "--workers", "1"]
     assert main([*argv, "--out", str(tmp_path / "runs"), "--boards", str(tmp_path / "boards")]) == 0

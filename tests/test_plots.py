@@ -52,12 +52,19 @@ def test_zero_shot_curves_come_from_the_runs_that_scored_the_pool(tmp_path, caps
 
 def test_damping_violins_show_each_damping_range(tmp_path, monkeypatch):
     pools = ["test:damping-0.01-2", "test:damping-2-10", "test:damping-40-50"]
+    scores, lengths = ([1.0, 0.9], [0.8, 0.6], [0.5, 0.2]), ([40, 50], [60, 70], [80, 90])  # per pool
     for seed in (0, 1):
         directory = _fake_run(tmp_path, f"hcp-e-{seed}", seed, [1.0])
         info = json.loads((directory / "run.json").read_text())
         (directory / "run.json").write_text(json.dumps({**info, "split": "damping-stress", "task": "peg-fixed"}))
-        trials = [{"robots": ["x"], "score": s, "distance": 0.0, "length": 40 + 10 * i} for i, s in enumerate([1, 0.9])]
-        results = [{"pool": pool, "metric": "success", "trials": trials} for pool in pools]
+        results = [
+            {
+                "pool": pool,
+                "metric": "success",
+                "trials": [{"robots": ["x"], "score": s, "distance": 0.0, "length": n} for s, n in zip(*trials)],
+            }
+            for pool, trials in zip(pools, zip(scores, lengths))
+        ]
         (directory / "evaluation.json").write_text(json.dumps({"results": results}))
     out, drawn = tmp_path / "damping.png", []
     save = plots._save
@@ -68,10 +75,10 @@ def test_damping_violins_show_each_damping_range(tmp_path, monkeypatch):
     assert [label.get_text() for label in left.get_xticklabels()] == ["0.01-2", "2-10", "40-50"]
     bodies = [collection for collection in left.collections if isinstance(collection, PolyCollection)]
     spans = [(path.vertices[:, 1].min(), path.vertices[:, 1].max()) for body in bodies for path in body.get_paths()]
-    assert len(spans) == 3 and np.allclose(spans, (90.0, 100.0))  # a violin per pool over its trials: 90 and 100 %
+    np.testing.assert_allclose(spans, [(90.0, 100.0), (60.0, 80.0), (20.0, 50.0)])  # a violin per pool's trials
     assert [body.get_label() for body in bodies][0] == "hcp-e"
     (line,) = right.get_lines()
-    np.testing.assert_allclose(line.get_ydata(), [45.0, 45.0, 45.0])  # mean episode length per pool
+    np.testing.assert_allclose(line.get_ydata(), [45.0, 65.0, 85.0])  # each pool's mean episode length
 
 
 @pytest.mark.parametrize(

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import csv
 import fcntl
+import functools
 import hashlib
 import json
 import shlex
@@ -154,19 +155,39 @@ def config_sha256(config: dict[str, Any], added: dict[str, Any] | None = None) -
     (`added`, the class's `FIELDS_ADDED`) where it holds the value that configs recorded before
     the field ran with: a run recorded before a field came and one recorded after it, at that
     value, are one row, and a field added later leaves every row's hash as it was."""
-    added = added or {}
+    added = _as_json(added or {})
     same = {name: value for name, value in config.items() if name not in added or value != added[name]}
     return hashlib.sha256(json.dumps(same, sort_keys=True).encode()).hexdigest()
 
 
+def _as_json(values: dict[str, Any]) -> dict[str, Any]:
+    """`values` as a run.json holds them (tuples as lists)."""
+    return json.loads(json.dumps(values))
+
+
+@functools.cache
 def fields_added(algorithm: str) -> dict[str, Any]:
-    """The `FIELDS_ADDED` of `algorithm`'s config class; none where it is not installed."""
+    """The `FIELDS_ADDED` of `algorithm`'s config class; none where it is not installed, or
+    fails to load (its rows then hash their recorded config as it is)."""
     from hcp_bench.algorithms import get_algorithm
 
     try:
         return dict(getattr(get_algorithm(algorithm).Config, "FIELDS_ADDED", {}))
-    except (ValueError, LookupError):  # not installed here
+    except Exception:  # noqa: BLE001 - not installed here, or a plug-in that cannot load
         return {}
+
+
+def hashed_before(runs: Path) -> dict[str, set[str]]:
+    """Each config hash of the runs under `runs` -> the hashes their recorded configs had as
+    boards before 2026-12-18 hashed them (the raw config), where those differ: a board built
+    then holds these runs' rows under the old hash, which `build` replaces."""
+    before = defaultdict(set)
+    for _, run, _ in finished_runs(runs):
+        config = run.get("config", {})
+        now, raw = config_sha256(config, fields_added(run["algorithm"])), config_sha256(config)
+        if now != raw:
+            before[now].add(raw)
+    return before
 
 
 def interquartile_mean(scores: np.ndarray) -> float:
@@ -424,12 +445,21 @@ def build(
     by_task: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for row in leaderboard_rows(Path(runs)):  # before the lock: a broken run leaves no folder behind
         by_task[row["task"]].append(row)
+    renamed = hashed_before(Path(runs))
     with locked(out):
         written = {}
         for task, rows in by_task.items():
             path = out / f"{task}.csv"
             merged = {_key(row): row for row in read_rows(path)}
             for row in rows:
+                for raw in renamed.get(row["config_sha256"], ()):  # the row as a board before 2026-12-18 keyed it
+                    old = merged.get(_key({**row, "config_sha256": raw}))
+                    if old is not None and set(_seeds(old)) <= set(_seeds(row)):
+                        del merged[_key(old)]
+                        report(
+                            f"{path}: the row of {row['algorithm']} on {row['split']} {row['pool']} under config "
+                            f"{raw[:8]} (as hashed before 2026-12-18) is now under {row['config_sha256'][:8]}"
+                        )
                 kept = merged.get(_key(row))
                 if kept is not None and not set(_seeds(kept)) <= set(_seeds(row)):
                     report(

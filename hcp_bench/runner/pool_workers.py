@@ -20,7 +20,6 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
-import pickle
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -28,7 +27,7 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from hcp_bench.runner.sweep import exit_with_parent, stop_pool
+from hcp_bench.runner.sweep import RunLog, exit_with_parent, stop_pool
 from hcp_bench.runner.train import RunRequest, counts_of
 
 _policy = None
@@ -99,15 +98,10 @@ def _final_test_of(directory: Path, request: RunRequest, task: str, report, poli
 
 
 def _worker_report(report: Callable[[str], None]) -> Callable[[str], None]:
-    """What a worker reports its pool's minute lines with: the run's own `report` where it can
-    go to another process (a sweep's run log), else `print`, flushed at each line."""
-    if report is not print:
-        try:
-            pickle.dumps(report)
-            return report
-        except Exception:  # noqa: BLE001 - a closure or a bound method of something that stays here
-            pass
-    return functools.partial(print, flush=True)
+    """What a worker reports its pool's minute lines with: a sweep's run log (`RunLog`), which
+    it appends to as the run does; anything else (print, a list's append, a logger) would act
+    in the worker's own copy, so the worker prints, flushed at each line."""
+    return report if isinstance(report, RunLog) else functools.partial(print, flush=True)
 
 
 def evaluate_in_workers(

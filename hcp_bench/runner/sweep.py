@@ -135,7 +135,7 @@ def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
     from hcp_bench.runner.train import CannotRun, RunBusy, resume, run_training
 
     directory = request.directory
-    log = _Log(directory / "sweep.log")
+    log = RunLog(directory / "sweep.log")
     for attempt in range(retries + 1):
         try:
             if (directory / "evaluation.json").exists():
@@ -161,7 +161,7 @@ def failed_outcome(request: RunRequest, error: str) -> dict[str, Any]:
     return {"directory": str(request.directory), "status": "failed", "error": error}
 
 
-class _Log:
+class RunLog:
     """Appends report lines to a run's sweep log (the runs of a sweep print nothing)."""
 
     def __init__(self, path: Path) -> None:
@@ -329,7 +329,7 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
     again = [i for i in broken if i not in charged]
     for index in charged:
         breaks[index] += 1
-        _Log(requests[index].directory / "sweep.log")(
+        RunLog(requests[index].directory / "sweep.log")(
             f"attempt failed: the worker process died (the process pool broke, {breaks[index]} time(s))"
         )
         if breaks[index] <= retries:

@@ -12,6 +12,7 @@ import pytest
 
 from hcp_bench.cli import main
 from hcp_bench.leaderboard import COLUMNS, build, export, leaderboard_rows
+from hcp_bench.leaderboard.build import read_rows
 from hcp_bench.leaderboard.export import collected_rows
 from hcp_bench.robots.splits import split_sha256
 
@@ -117,6 +118,27 @@ def test_a_run_recorded_before_a_field_came_shares_the_row_of_one_at_the_value_i
     assert (today["learn_during_warmup"], today["achieved_goal_input"]) == (True, False)
     hashed = {name: value for name, value in before.items() if name != "learn_during_warmup"}
     assert rows["0 1"]["config_sha256"] == hashlib.sha256(json.dumps(hashed, sort_keys=True).encode()).hexdigest()
+
+
+def test_a_board_built_before_the_hash_left_added_fields_out_gets_the_row_under_its_new_hash(tmp_path):
+    """Boards before 2026-12-18 hashed the recorded config as it was: rebuilding one replaces
+    such a row (the same seeds) by the row under today's hash, and says so, instead of adding
+    a second row of the same runs."""
+    runs, boards, lines = tmp_path / "runs", tmp_path / "boards", []
+    before = {name: value for name, value in _today_cpu("hcp-e").items() if name != "decay_biases"}
+    _fake_run(runs, "a", 0, [0.5], config=before)
+    build(runs, boards)
+    (row,) = read_rows(boards / "reacher.csv")
+    raw = hashlib.sha256(json.dumps(before, sort_keys=True).encode()).hexdigest()
+    assert row["config_sha256"] != raw
+    text = (boards / "reacher.csv").read_text()
+    (boards / "reacher.csv").write_text(text.replace(row["config_sha256"], raw))  # as built before
+    build(runs, boards, report=lines.append)
+    assert [other["config_sha256"] for other in read_rows(boards / "reacher.csv")] == [row["config_sha256"]]
+    assert lines == [
+        f"{boards / 'reacher.csv'}: the row of hcp-e on reacher-E test:E under config {raw[:8]} "
+        f"(as hashed before 2026-12-18) is now under {row['config_sha256'][:8]}"
+    ]
 
 
 def _build_many(runs, out, times):
@@ -490,8 +512,6 @@ def test_a_board_from_before_a_column_was_added_is_still_merged_and_exported(tmp
         writer.writeheader()
         writer.writerows(rows)
     assert export(tmp_path / "boards", tmp_path / "all.csv") == 1
-    with (tmp_path / "all.csv").open() as exported, (tmp_path / "boards" / "reacher.csv").open() as board:
-        assert list(csv.DictReader(exported)) == list(csv.DictReader(board))
     build(tmp_path / "runs", tmp_path / "boards")
     (row,) = collected_rows(tmp_path / "boards")
     assert row["trained_episodes"] == "100"

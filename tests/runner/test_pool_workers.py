@@ -155,10 +155,10 @@ def test_a_workers_error_reaches_the_caller_with_its_message():
 
 
 def test_a_workers_lines_go_to_the_runs_report_where_it_can_travel_else_to_print(tmp_path):
-    from hcp_bench.runner.sweep import _Log
+    from hcp_bench.runner.sweep import RunLog
 
-    log = _Log(tmp_path / "sweep.log")
+    log = RunLog(tmp_path / "sweep.log")
     assert pool_workers._worker_report(log) is log  # a sweep's run log: the workers append to it
-    for report in (print, lambda line: None):  # a closure stays in its process
+    for report in (print, [].append, lambda line: None):  # these would act in the worker's copy
         printed = pool_workers._worker_report(report)
         assert printed.func is print and printed.keywords == {"flush": True}

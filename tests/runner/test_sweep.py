@@ -149,8 +149,8 @@ def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_boa
 
 
 def test_a_sweep_tests_each_runs_pools_in_test_workers_with_the_same_results(tmp_path):
-    """`--test-workers 2`: each run's nine pools in two processes, which write their lines to the
-    run's sweep log as the run does, and the results of one process."""
+    """`--test-workers 2`: each run's nine pools in two processes (the run's log says so), with
+    the results of one process."""
     argv = ["sweep", "--algos", "zero-action", "--splits", "reacher-E", "--workers", "1"]
     for name, extra in (("one", []), ("two", ["--test-workers", "2"])):
         assert main([*argv, *extra, "--out", str(tmp_path / name), "--boards", str(tmp_path / f"{name}-boards")]) == 0

@@ -162,3 +162,38 @@ def test_a_workers_lines_go_to_the_runs_report_where_it_can_travel_else_to_print
     for report in (print, [].append, lambda line: None):  # these would act in the worker's copy
         printed = pool_workers._worker_report(report)
         assert printed.func is print and printed.keywords == {"flush": True}
+
+
+def _policy_of_a_later_checkpoint_after_the_first(markers, directory):
+    """The run's tested policy; in the second worker, as if its checkpoint had been replaced by
+    one an episode later (what a run still training does). The first worker waits for the
+    second to be ready, so that each takes one pool."""
+    import time
+
+    policy = pool_workers.tested_policy_of(directory)
+    try:
+        with open(markers / "first", "x"):
+            pass
+    except FileExistsError:  # the second worker
+        policy.episodes += 1
+        (markers / "second").touch()
+        return policy
+    deadline = time.monotonic() + 120
+    while not (markers / "second").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return policy
+
+
+def test_eval_workers_return_the_counts_of_the_policy_each_pool_was_tested_with(tmp_path):
+    import functools
+
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    directory = tmp_path / "ddpg-her-reacher-E-seed0"
+    build = functools.partial(_policy_of_a_later_checkpoint_after_the_first, tmp_path, directory)
+    pools = ["test:A", "test:E"]
+    results, counts = pool_workers.evaluate_in_workers(
+        build, "reacher-E", pools, "reacher", 2, report=lambda line: None, trials=1, robots=2
+    )
+    assert [result.pool for result in results] == pools
+    assert sorted(count["episodes"] for count in counts) == [2, 3]  # each pool names its own worker's policy

@@ -10,8 +10,10 @@
 - `zero_shot(runs, split)`: the final test of `evaluation.json`, one group of bars per test
   pool (the held-out type first), one bar per algorithm: the mean over its seeds' trials, with
   the trials' standard deviation as the error bar.
-- `damping_violins(runs)`: the `damping-stress` split's test pools (SEED C.2, Fig. 11): per
-  damping range, a violin of the trial scores and, beside it, the mean episode length.
+- `damping_violins(runs)`: the `damping-stress` split's test pools (SEED C.2, Table 6 and
+  Fig. 11): per damping range, the success rate (mean +- std over trials) and violins of the
+  episodes' final distances and lengths (each trial's means for results recorded before
+  trials kept their episodes, 2026-12-18; the legend says "trial means").
 
 - `finetune_curves(directory)`: a fine-tuning directory of `hcp-bench finetune`
   (`RUN/finetune/POOL/`): the score of the pretrained arm and of the from-scratch arm against
@@ -191,28 +193,48 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
     return _save(figure, out)
 
 
-def _final_results(runs: Path, split: str | None):
-    """(algorithm, pool) -> every trial score of every seed, with each pool's mean episode length."""
-    scores: dict[tuple[str, str], list[float]] = defaultdict(list)
-    lengths: dict[tuple[str, str], list[float]] = defaultdict(list)
-    pools: list[str] = []
-    metric = "success"
+class FinalResults(NamedTuple):
+    """The final tests of a split's runs: (algorithm, pool) -> values pooled over its seeds."""
+
+    scores: dict[tuple[str, str], list[float]]
+    """Every trial's score."""
+    distances: dict[tuple[str, str], list[float]]
+    """Every episode's final distance (distance travelled on the hopper)."""
+    lengths: dict[tuple[str, str], list[float]]
+    """Every episode's length."""
+    trial_means: set[str]
+    """Algorithms with a result recorded before trials kept their episodes: their distances and
+    lengths there are each trial's means."""
+    pools: list[str]
+    metric: str
+
+
+def _final_results(runs: Path, split: str | None) -> FinalResults:
+    scores, distances, lengths = defaultdict(list), defaultdict(list), defaultdict(list)
+    trial_means, pools, metric = set(), [], "success"
     for directory, _, label in _runs(runs, split):
         path = directory / "evaluation.json"
         if not path.is_file():
             continue
         for result in read_json(path, {"results"})["results"]:
             key = (label, result["pool"])
-            scores[key] += [trial["score"] for trial in result["trials"]]
-            lengths[key] += [trial["length"] for trial in result["trials"]]
+            for trial in result["trials"]:
+                scores[key].append(trial["score"])
+                if trial.get("lengths"):
+                    distances[key] += trial["distances"]
+                    lengths[key] += trial["lengths"]
+                else:  # recorded before trials kept their episodes
+                    distances[key].append(trial["distance"])
+                    lengths[key].append(trial["length"])
+                    trial_means.add(label)
             metric = result["metric"]
             if result["pool"] not in pools:
                 pools.append(result["pool"])
-    return scores, lengths, pools, metric
+    return FinalResults(scores, distances, lengths, trial_means, pools, metric)
 
 
 def zero_shot(runs: Path, split: str, out: Path) -> Path:
-    scores, _, pools, metric = _final_results(runs, split)
+    scores, _, _, _, pools, metric = _final_results(runs, split)
     if not scores:
         raise NoRuns(f"no finished run of split {split!r} (with evaluation.json) under {runs}")
     algorithms = sorted({algorithm for algorithm, _ in scores})
@@ -233,24 +255,32 @@ def zero_shot(runs: Path, split: str, out: Path) -> Path:
 
 
 def damping_violins(runs: Path, out: Path) -> Path:
-    scores, lengths, pools, metric = _final_results(runs, "damping-stress")
-    if not scores:
+    results = _final_results(runs, "damping-stress")
+    if not results.scores:
         raise NoRuns(f"no finished run of split 'damping-stress' under {runs}")
-    algorithms = sorted({algorithm for algorithm, _ in scores})
-    scale, label = _percent(metric)
+    algorithms = sorted({algorithm for algorithm, _ in results.scores})
+    pools = results.pools
+    scale, label = _percent(results.metric)
     plt = _pyplot()
-    figure, (left, right) = plt.subplots(1, 2, figsize=(12, 4.5))
+    figure, (success, distance, length) = plt.subplots(1, 3, figsize=(16, 4.5))
     names = [pool.removeprefix("test:damping-") for pool in pools]
+    width = 0.8 / len(algorithms)
     for i, algorithm in enumerate(algorithms):
-        offset = (i - (len(algorithms) - 1) / 2) * 0.8 / len(algorithms)
-        data = [scale * np.asarray(scores.get((algorithm, pool), [np.nan])) for pool in pools]
-        parts = left.violinplot(data, positions=np.arange(len(pools)) + offset, widths=0.8 / len(algorithms))
-        parts["bodies"][0].set_label(algorithm)
-        right.plot(names, [np.mean(lengths.get((algorithm, pool), [np.nan])) for pool in pools], "o-", label=algorithm)
-    left.set_xticks(np.arange(len(pools)), names)
-    left.set(xlabel="damping range", ylabel=f"{label} per trial", title="damping stress: trials")
-    right.set(xlabel="damping range", ylabel="mean episode length (steps)", title="damping stress: episode length")
-    for axes in (left, right):
+        positions = np.arange(len(pools)) + (i - (len(algorithms) - 1) / 2) * width
+        scores = [scale * np.asarray(results.scores.get((algorithm, pool), [np.nan])) for pool in pools]
+        success.errorbar(
+            positions, [s.mean() for s in scores], yerr=[s.std() for s in scores], fmt="o", capsize=3, label=algorithm
+        )
+        name = algorithm + " (trial means)" * (algorithm in results.trial_means)
+        for axes, values in ((distance, results.distances), (length, results.lengths)):
+            data = [np.asarray(values.get((algorithm, pool), [np.nan]), dtype=float) for pool in pools]
+            parts = axes.violinplot(data, positions=positions, widths=width, showmedians=True)
+            parts["bodies"][0].set_label(name)
+    success.set(xlabel="damping range", ylabel=label, title="damping stress: success, mean +- std over trials")
+    distance.set(xlabel="damping range", ylabel="final distance (m)", title="damping stress: final distance")
+    length.set(xlabel="damping range", ylabel="episode length (steps)", title="damping stress: episode length")
+    for axes in (success, distance, length):
+        axes.set_xticks(np.arange(len(pools)), names)
         axes.legend()
         axes.grid(alpha=0.3)
     return _save(figure, out)

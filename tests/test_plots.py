@@ -50,35 +50,58 @@ def test_zero_shot_curves_come_from_the_runs_that_scored_the_pool(tmp_path, caps
     assert "no validation or test pool 'train'" in capsys.readouterr().err
 
 
-def test_damping_violins_show_each_damping_range(tmp_path, monkeypatch):
+def _damping_run(root, name, seed, algorithm, per_pool, episodes=True):
+    """A finished damping-stress run: per pool, a list of trials, each (score, distances, lengths)
+    of its episodes (`episodes=False`: as recorded before trials kept their episodes)."""
+    directory = _fake_run(root, name, seed, [1.0], algorithm=algorithm)
+    info = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**info, "split": "damping-stress", "task": "peg-fixed"}))
+    results = []
+    for pool, trials in per_pool.items():
+        recorded = []
+        for score, distances, lengths in trials:
+            trial = {"robots": ["x"] * len(lengths), "score": score}
+            trial.update(distance=float(np.mean(distances)), length=float(np.mean(lengths)))
+            if episodes:
+                trial.update(distances=distances, lengths=lengths)
+            recorded.append(trial)
+        results.append({"pool": pool, "metric": "success", "trials": recorded})
+    (directory / "evaluation.json").write_text(json.dumps({"results": results}))
+
+
+def test_damping_violins_show_each_ranges_success_and_its_episodes_distances_and_lengths(tmp_path, monkeypatch):
+    """SEED Table 6 and Fig. 11: per damping range the success over trials, and violins of the
+    episodes' final distances and lengths, pooled over trials and seeds; a result recorded
+    before trials kept their episodes gives its trials' means, and says so."""
     pools = ["test:damping-0.01-2", "test:damping-2-10", "test:damping-40-50"]
-    scores, lengths = ([1.0, 0.9], [0.8, 0.6], [0.5, 0.2]), ([40, 50], [60, 70], [80, 90])  # per pool
-    for seed in (0, 1):
-        directory = _fake_run(tmp_path, f"hcp-e-{seed}", seed, [1.0])
-        info = json.loads((directory / "run.json").read_text())
-        (directory / "run.json").write_text(json.dumps({**info, "split": "damping-stress", "task": "peg-fixed"}))
-        results = [
-            {
-                "pool": pool,
-                "metric": "success",
-                "trials": [{"robots": ["x"], "score": s, "distance": 0.0, "length": n} for s, n in zip(*trials)],
-            }
-            for pool, trials in zip(pools, zip(scores, lengths))
-        ]
-        (directory / "evaluation.json").write_text(json.dumps({"results": results}))
+    episodes = {  # per pool: two trials of two episodes (success, distance, length)
+        pools[0]: [(1.0, [0.01, 0.02], [40, 50]), (0.5, [0.03, 0.2], [60, 200])],
+        pools[1]: [(0.5, [0.02, 0.3], [70, 200]), (0.5, [0.01, 0.4], [80, 200])],
+        pools[2]: [(0.0, [0.5, 0.6], [200, 200]), (0.0, [0.45, 0.7], [200, 200])],
+    }
+    _damping_run(tmp_path, "hcp-e-0", 0, "hcp-e", {pool: trials[:1] for pool, trials in episodes.items()})
+    _damping_run(tmp_path, "hcp-e-1", 1, "hcp-e", {pool: trials[1:] for pool, trials in episodes.items()})
+    _damping_run(tmp_path, "ddpg-0", 0, "ddpg-her", episodes, episodes=False)
     out, drawn = tmp_path / "damping.png", []
     save = plots._save
     monkeypatch.setattr(plots, "_save", lambda figure, path: (drawn.append(figure.axes), save(figure, path))[1])
     assert main(["plot", "damping", "--runs", str(tmp_path), "--out", str(out)]) == 0
     assert _drawn(out)
-    ((left, right),) = drawn
-    assert [label.get_text() for label in left.get_xticklabels()] == ["0.01-2", "2-10", "40-50"]
-    bodies = [collection for collection in left.collections if isinstance(collection, PolyCollection)]
-    spans = [(path.vertices[:, 1].min(), path.vertices[:, 1].max()) for body in bodies for path in body.get_paths()]
-    np.testing.assert_allclose(spans, [(90.0, 100.0), (60.0, 80.0), (20.0, 50.0)])  # a violin per pool's trials
-    assert [body.get_label() for body in bodies][0] == "hcp-e"
-    (line,) = right.get_lines()
-    np.testing.assert_allclose(line.get_ydata(), [45.0, 65.0, 85.0])  # each pool's mean episode length
+    ((success, distance, length),) = drawn
+    for axes in (success, distance, length):
+        assert [label.get_text() for label in axes.get_xticklabels()] == ["0.01-2", "2-10", "40-50"]
+    ddpg, hcp_e = success.containers  # one error bar per algorithm, sorted by name
+    # each range's trials over both seeds
+    np.testing.assert_allclose(hcp_e.lines[0].get_ydata().astype(float), [75.0, 50.0, 0.0])
+    np.testing.assert_allclose(ddpg.lines[0].get_ydata().astype(float), [75.0, 50.0, 0.0])
+    for axes, index in ((distance, 1), (length, 2)):
+        bodies = [collection for collection in axes.collections if isinstance(collection, PolyCollection)]
+        assert [body.get_label() for body in bodies[::3]] == ["ddpg-her (trial means)", "hcp-e"]
+        spans = [(path.vertices[:, 1].min(), path.vertices[:, 1].max()) for body in bodies for path in body.get_paths()]
+        every_episode = [[value for trial in trials for value in trial[index]] for trials in episodes.values()]
+        trial_means = [[np.mean(trial[index]) for trial in trials] for trials in episodes.values()]
+        expected = [(min(v), max(v)) for v in trial_means] + [(min(v), max(v)) for v in every_episode]
+        np.testing.assert_allclose(spans, expected, err_msg=axes.get_title())
 
 
 @pytest.mark.parametrize(

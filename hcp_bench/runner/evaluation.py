@@ -12,7 +12,8 @@ training passes `hopper_steps=1000`, the training episodes' length).
 The score of a trial is its success rate (manipulators) or its mean return (hopper); a pool's
 result is the mean and standard deviation (population, numpy's default) of its trials' scores,
 with the mean final distance to the goal (manipulators), distance travelled (hopper) and the
-mean episode length.
+mean episode length. Each trial also keeps every episode's final distance (or distance
+travelled) and length, in its robots' order: SEED Fig. 11 draws their distributions.
 """
 
 from __future__ import annotations
@@ -40,6 +41,11 @@ class TrialResult:
     """Mean final distance to the goal (m; manipulators) or distance travelled (m; hopper)."""
     length: float
     """Mean episode length (steps)."""
+    distances: tuple[float, ...] = ()
+    """Each episode's final distance (distance travelled on the hopper), in the order of
+    `robots`; empty in results recorded before 2026-12-18, which kept the means only."""
+    lengths: tuple[int, ...] = ()
+    """Each episode's length (steps), as `distances`."""
 
 
 @dataclass(frozen=True)
@@ -85,7 +91,14 @@ class PoolResult:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PoolResult:
         trials = tuple(
-            TrialResult(tuple(t["robots"]), float(t["score"]), float(t["distance"]), float(t["length"]))
+            TrialResult(
+                tuple(t["robots"]),
+                float(t["score"]),
+                float(t["distance"]),
+                float(t["length"]),
+                tuple(float(d) for d in t.get("distances", ())),
+                tuple(int(n) for n in t.get("lengths", ())),
+            )
             for t in data["trials"]
         )
         return cls(data["split"], data["pool"], data["task"], data["metric"], int(data["seed"]), trials)
@@ -183,13 +196,14 @@ def evaluate_pool(
                     observation, reward, terminated, truncated, info = env.step(agent.act(observation))
                     total, steps, finished = total + float(reward), steps + 1, terminated or truncated
                 scores.append(total if hopper else float(info["is_success"]))
-                distances.append(info["x_position"] - start if hopper else info["distance"])
+                distances.append(float(info["x_position"] - start if hopper else info["distance"]))
                 lengths.append(steps)
                 done += 1
                 if progress is not None:
                     progress(done, trials * robots)
+            mean_distance, mean_length = float(np.mean(distances)), float(np.mean(lengths))
             results.append(
-                TrialResult(block, float(np.mean(scores)), float(np.mean(distances)), float(np.mean(lengths)))
+                TrialResult(block, float(np.mean(scores)), mean_distance, mean_length, tuple(distances), tuple(lengths))
             )
     finally:
         env.close()

@@ -11,7 +11,7 @@ from hcp_bench.cli import main
 from hcp_bench.envs.hopper import zero_action_return
 from hcp_bench.robots.splits import load_split
 from hcp_bench.runner import evaluate_pool, pools_to_test, trial_robots
-from hcp_bench.runner.evaluation import HOPPER_TEST_STEPS, evaluation_env
+from hcp_bench.runner.evaluation import HOPPER_TEST_STEPS, PoolResult, evaluation_env
 
 
 def test_trials_are_consecutive_blocks_of_the_pool_and_wrap_round_a_small_one():
@@ -64,6 +64,8 @@ def test_a_hopper_trial_scores_the_mean_return_of_its_named_robots():
         ]
         assert trial.score == pytest.approx(np.mean([e.episode_return for e in expected]))
         assert trial.length == pytest.approx(np.mean([e.steps for e in expected]))
+        assert trial.lengths == tuple(e.steps for e in expected)  # each episode's, in the robots' order
+        assert len(trial.distances) == 2 and trial.distance == pytest.approx(np.mean(trial.distances))
     assert result.metric == "return" and result.mean == pytest.approx(np.mean([t.score for t in result.trials]))
 
 
@@ -73,7 +75,14 @@ def test_the_oracle_solves_a_reacher_trial_and_the_result_names_pool_and_seed():
     result = evaluate_pool(algorithm, "reacher-E", "test:E", "reacher", trials=2, robots=3)
     assert result.metric == "success" and result.mean == 1.0 and result.std == 0.0
     assert all(trial.distance < 0.02 and trial.length < 200 for trial in result.trials)  # ends at success
+    for trial in result.trials:  # every episode's final distance and length, as the trial's means average them
+        assert len(trial.distances) == len(trial.lengths) == 3 and max(trial.distances) < 0.02
+        assert trial.distance == pytest.approx(np.mean(trial.distances))
+        assert trial.length == pytest.approx(np.mean(trial.lengths)) and max(trial.lengths) < 200
     data = result.to_dict()
+    assert PoolResult.from_dict(json.loads(json.dumps(data))) == result  # as evaluation.json holds it
+    means_only = [{k: v for k, v in trial.items() if k not in ("distances", "lengths")} for trial in data["trials"]]
+    assert PoolResult.from_dict({**data, "trials": means_only}).trials[0].lengths == ()  # as recorded before 2026-12-18
     assert data["pool"] == "test:E" and data["seed"] == 0 and len(data["trials"][1]["robots"]) == 3
     assert "success 100.0 +- 0.0 %" in result.summary()
     assert pools_to_test("reacher-E")[0] == "test:E" and "train" not in pools_to_test("reacher-E")

@@ -1,6 +1,6 @@
 """The learning targets of issue 11, at their budgets (slow: about an hour a seed on one core).
 
-    python -m pytest -m slow tests/baselines/test_learning.py
+    python -m pytest -m slow tests/baselines/test_learning.py -rP   # -rP: each seed's scores
 
 The setups are `benchmarks/learning_single_robot.py`'s (the calibration robot and its 20 fixed
 goals; the nominal hopper and its 10 seeded episodes); each test evaluates the deterministic
@@ -33,7 +33,9 @@ def test_ddpg_her_reaches_80_percent_of_the_calibration_goals_within_3000_episod
     """Seeds 0, 1 and 2 in turn, until two have reached the target or two have not."""
     reached = {}
     for seed in (0, 1, 2):
-        reached[seed] = max(_reaches("ddpg-her", "reacher", target=0.8, budget=3000, every=100, seed=seed))
+        scores = _reaches("ddpg-her", "reacher", target=0.8, budget=3000, every=100, seed=seed)
+        print(f"ddpg-her seed {seed}: success every 100 episodes {scores}")  # pytest -rP shows them
+        reached[seed] = max(scores)
         if sum(score >= 0.8 for score in reached.values()) == 2 or sum(s < 0.8 for s in reached.values()) == 2:
             break
     assert sum(score >= 0.8 for score in reached.values()) >= 2, reached
@@ -42,4 +44,5 @@ def test_ddpg_her_reaches_80_percent_of_the_calibration_goals_within_3000_episod
 @pytest.mark.slow
 def test_ppo_reaches_a_return_of_1500_on_the_nominal_hopper_within_a_million_steps():
     scores = _reaches("ppo", "hopper", target=1500.0, budget=1_000_000, every=49_152)
+    print(f"ppo: mean return every 49,152 steps {scores}")
     assert max(scores) >= 1500.0, scores

@@ -234,11 +234,12 @@ def _final_results(runs: Path, split: str | None) -> FinalResults:
 
 
 def zero_shot(runs: Path, split: str, out: Path) -> Path:
-    scores, _, _, _, pools, metric = _final_results(runs, split)
+    results = _final_results(runs, split)
+    scores, pools = results.scores, results.pools
     if not scores:
         raise NoRuns(f"no finished run of split {split!r} (with evaluation.json) under {runs}")
     algorithms = sorted({algorithm for algorithm, _ in scores})
-    scale, label = _percent(metric)
+    scale, label = _percent(results.metric)
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(min(14, max(6, 0.9 * len(pools) * len(algorithms))), 4.5))
     width = 0.8 / len(algorithms)

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from hcp_bench.leaderboard.build import COLUMNS
-from hcp_bench.robots.splits import load_split, split_sha256
+from hcp_bench.robots.splits import list_splits, load_split, split_sha256
 
 BOARDS = sorted((Path(__file__).parents[2] / "leaderboards").glob("*.csv"))
 
@@ -44,3 +44,19 @@ def test_the_hopper_board_shows_the_do_nothing_floor():
     (_, rows) = _rows(next(path for path in BOARDS if path.stem == "hopper"))
     floors = [row for row in rows if row["algorithm"] == "zero-action" and row["pool"] == "test:hopper"]
     assert floors and float(floors[0]["mean"]) > 100  # joint friction holds many hoppers up
+
+
+def test_every_test_pool_of_every_split_and_task_has_its_reference_rows():
+    """Issue 12's first real rows: the rows that need no training, on every pool a split tests."""
+    present = {
+        (row["task"], row["split"], row["pool"], row["algorithm"])
+        for path in BOARDS for row in _rows(path)[1]
+    }
+    wanted = {
+        (task, name, pool, algorithm)
+        for name in list_splits()
+        for task in load_split(name).tasks
+        for pool in load_split(name).test
+        for algorithm in ("zero-action", "random") + (() if task == "hopper" else ("oracle",))  # the oracle controls arms
+    }
+    assert len(wanted) > 250 and sorted(wanted - present) == []

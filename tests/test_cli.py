@@ -258,3 +258,13 @@ def test_output_into_a_closed_pipe_ends_quietly():
     process.stdout.close()  # before it writes: its first line meets a closed pipe
     _, error = process.communicate(timeout=120)
     assert process.returncode == 1 and b"Traceback" not in error and b"BrokenPipe" not in error
+
+
+@pytest.mark.parametrize("quiet, terminal, bar", [(False, True, True), (True, True, False), (False, False, False)])
+def test_a_bar_only_on_a_terminal_and_plain_lines_with_quiet_or_elsewhere(quiet, terminal, bar, monkeypatch):
+    import argparse
+
+    from hcp_bench.cli import _show_bar
+
+    monkeypatch.setattr(sys.stdout, "isatty", lambda: terminal)
+    assert _show_bar(argparse.Namespace(quiet=quiet)) is bar

@@ -23,15 +23,36 @@ def _drawn(path):
     return image.shape[0] > 100 and image.std() > 5  # a figure, not a blank page
 
 
-def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys):
+def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys, monkeypatch):
+    """Curves: each algorithm's mean over seeds, with the band from the lowest to the highest
+    seed; zero-shot: per pool a bar of the trials' mean with their std, pooled over seeds."""
+    hcp_e_curves = {0: [0.1, 0.4, 0.6], 1: [0.2, 0.2, 0.6], 2: [0.6, 0.3, 0.6]}  # at 500, 1000, 1500 episodes
+    for seed, scores in hcp_e_curves.items():
+        _with_progress(_fake_run(tmp_path, f"hcp-e-{seed}", seed, [0.5, 0.7]), zip((500, 1000, 1500), scores))
     for seed in (0, 1):
-        directory = _fake_run(tmp_path, f"hcp-e-{seed}", seed, [0.5, 0.7])
-        _with_progress(directory, [(500, 0.1 + seed / 10), (1000, 0.4), (1500, 0.6)])
-        _with_progress(_fake_run(tmp_path, f"ddpg-{seed}", seed, [0.1, 0.2], algorithm="ddpg-her"), [(500, 0.0)])
+        _with_progress(_fake_run(tmp_path, f"ddpg-{seed}", seed, [0.1, 0.2 + seed / 10], algorithm="ddpg-her"), [(500, 0.0)])
+    drawn, save = {}, plots._save
+    monkeypatch.setattr(plots, "_save", lambda figure, path: (drawn.update({path.stem: figure.axes}), save(figure, path))[1])
     for kind in ("curves", "zero-shot"):
         out = tmp_path / f"{kind}.png"
         assert main(["plot", kind, "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 0
         assert _drawn(out)
+    ((curves,), (bars,)) = drawn["curves"], drawn["zero-shot"]
+    ddpg, hcp_e = curves.get_lines()
+    assert (ddpg.get_label(), hcp_e.get_label()) == ("ddpg-her (2 seeds)", "hcp-e (3 seeds)")
+    np.testing.assert_allclose(hcp_e.get_xdata(), [500, 1000, 1500])
+    np.testing.assert_allclose(hcp_e.get_ydata(), [30.0, 30.0, 60.0])  # percent, the seeds' mean
+    (_, band) = curves.collections  # ddpg-her's, then hcp-e's
+    outline = band.get_paths()[0].vertices
+    for x, low, high in ((500, 10.0, 60.0), (1000, 20.0, 40.0), (1500, 60.0, 60.0)):  # the lowest and highest seed
+        at_x = outline[np.isclose(outline[:, 0], x), 1]
+        assert (at_x.min(), at_x.max()) == pytest.approx((low, high)), x
+    ddpg_bars, hcp_e_bars = bars.containers[1::2]  # each algorithm's error bar, then its bars
+    assert [bar.get_height() for bar in ddpg_bars] == pytest.approx([np.mean([10, 20, 10, 30])])
+    assert [bar.get_height() for bar in hcp_e_bars] == pytest.approx([60.0])
+    (error_lines,) = bars.containers[0].lines[2]
+    bottom, top = error_lines.get_segments()[0][:, 1]
+    assert top - bottom == pytest.approx(2 * np.std([10, 20, 10, 30]))  # +- the std over the four trials
 
 
 def test_zero_shot_curves_come_from_the_runs_that_scored_the_pool(tmp_path, capsys):

@@ -32,7 +32,17 @@ def test_seed_ranges(text, seeds):
 def test_a_bad_seed_range_is_one_line(text, capsys, tmp_path):
     argv = ["sweep", "--algos", "random", "--splits", "hopper", "--seeds", text, "--out", str(tmp_path)]
     assert main(argv) == 2
-    assert "--seeds" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--seeds" in err and err.count("\n") == 1 and not list(tmp_path.iterdir())
+
+
+def test_the_ray_backend_without_ray_installed_is_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError, as where it is not installed
+    argv = ["sweep", "--algos", "random", "--splits", "hopper", "--backend", "ray", "--out", str(tmp_path / "runs")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == "hcp-bench: error: --backend ray needs Ray: pip install 'hcp-bench[ray]'\n"
+    assert not list(tmp_path.iterdir())
 
 
 def test_negative_retries_are_one_line(tmp_path, capsys):
@@ -185,10 +195,11 @@ def test_a_sweep_stopped_after_its_first_run_keeps_that_runs_row(tmp_path):
     assert not (requests[1].directory / "evaluation.json").exists()  # stopped, not run to its end
 
 
-def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
+def _fails_once_after_five_episodes(monkeypatch):
+    """Makes the next run train and checkpoint five episodes, then fail; the attempts after it
+    run as they would. Returns the episodes each attempt started from."""
     from hcp_bench.runner import train
 
-    (request,) = sweep_requests(["ddpg-her"], ["reacher-E"], [0], budget=Budget(episodes=10), out=tmp_path)
     real = train._continue
     calls = []
 
@@ -209,10 +220,28 @@ def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
         return real(algorithm, plan, directory, rows, report, bar)
 
     monkeypatch.setattr(train, "_continue", fails_after_five_episodes)
+    return calls
+
+
+def test_a_failed_run_is_tried_again_from_its_checkpoint(tmp_path, monkeypatch):
+    (request,) = sweep_requests(["ddpg-her"], ["reacher-E"], [0], budget=Budget(episodes=10), out=tmp_path)
+    calls = _fails_once_after_five_episodes(monkeypatch)
     outcome = run_or_resume(request, retries=1)
     assert outcome["status"] == "finished" and outcome["attempts"] == 2
     assert calls == [0, 5]  # the second attempt resumed at the checkpoint, not from scratch
     assert "the machine went away" in (request.directory / "sweep.log").read_text()
+    assert [row["episodes"] for row in _rows(request.directory / "progress.csv")] == ["5", "10"]
+
+
+def test_a_ray_task_that_fails_raises_so_that_rays_retry_resumes_it_from_its_checkpoint(tmp_path, monkeypatch):
+    """On Ray a run is tried once per task; a failure raises, Ray runs the task again
+    (`max_retries`, `retry_exceptions`), and that call resumes from the checkpoint."""
+    (request,) = sweep_requests(["ddpg-her"], ["reacher-E"], [0], budget=Budget(episodes=10), out=tmp_path)
+    calls = _fails_once_after_five_episodes(monkeypatch)
+    with pytest.raises(RuntimeError, match="the machine went away"):
+        sweep_module._ray_run(request)
+    outcome = sweep_module._ray_run(request)  # as Ray's retry calls it
+    assert outcome["status"] == "finished" and calls == [0, 5]
     assert [row["episodes"] for row in _rows(request.directory / "progress.csv")] == ["5", "10"]
 
 

@@ -2,6 +2,7 @@
 
 import json
 import re
+import sys
 
 import pytest
 
@@ -24,6 +25,9 @@ def test_run_trains_and_saves_with_provenance(tmp_path, capsys):
     assert run["task"] == "reacher" and run["pool"] == "train" and run["budget"] == {"episodes": 1, "steps": None}
     assert "pybullet" in run["packages"] and run["device"] in ("cpu", "cuda")
     assert "cores" in run["machine"] and run["protocol"]["test_trials"] == 1
+    assert {"pybullet", "pin", "gymnasium", "numpy", "torch"} <= set(run["packages"])
+    assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", run["git_commit"])  # the tests run in the checkout
+    assert run["command"] == " ".join(sys.argv) and run["seed"] == 0 and run["preset"] == "smoke"
     zero = get_algorithm("zero-action")
     zero.load(directory / "checkpoint.pt", training_env_factory(zero, "reacher-E", "reacher"))
     assert "finished" in capsys.readouterr().out
@@ -440,6 +444,7 @@ def test_a_bar_shows_training_with_recent_success_and_then_each_test_pool(tmp_pa
     run_training(request, report=lambda line: None, bar=True)
     err = capsys.readouterr().err
     assert "3/3" in err and "recent success=" in err  # tqdm's bar on stderr, with the postfix
+    assert re.search(r"3/3 \[\d\d:\d\d<\d\d:\d\d", err)  # time taken < time left
     for pool in load_split("reacher-E").test:
         assert f"testing {pool}: 100%" in err and "2/2" in err
 

@@ -30,9 +30,15 @@ def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys, monkeypatch)
     for seed, scores in hcp_e_curves.items():
         _with_progress(_fake_run(tmp_path, f"hcp-e-{seed}", seed, [0.5, 0.7]), zip((500, 1000, 1500), scores))
     for seed in (0, 1):
-        _with_progress(_fake_run(tmp_path, f"ddpg-{seed}", seed, [0.1, 0.2 + seed / 10], algorithm="ddpg-her"), [(500, 0.0)])
+        ddpg = _fake_run(tmp_path, f"ddpg-{seed}", seed, [0.1, 0.2 + seed / 10], algorithm="ddpg-her")
+        _with_progress(ddpg, [(500, 0.0)])
     drawn, save = {}, plots._save
-    monkeypatch.setattr(plots, "_save", lambda figure, path: (drawn.update({path.stem: figure.axes}), save(figure, path))[1])
+
+    def keep_axes(figure, path):
+        drawn[path.stem] = figure.axes
+        return save(figure, path)
+
+    monkeypatch.setattr(plots, "_save", keep_axes)
     for kind in ("curves", "zero-shot"):
         out = tmp_path / f"{kind}.png"
         assert main(["plot", kind, "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 0

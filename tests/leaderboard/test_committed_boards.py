@@ -48,15 +48,12 @@ def test_the_hopper_board_shows_the_do_nothing_floor():
 
 def test_every_test_pool_of_every_split_and_task_has_its_reference_rows():
     """Issue 12's first real rows: the rows that need no training, on every pool a split tests."""
-    present = {
-        (row["task"], row["split"], row["pool"], row["algorithm"])
-        for path in BOARDS for row in _rows(path)[1]
-    }
+    present = {(row["task"], row["split"], row["pool"], row["algorithm"]) for path in BOARDS for row in _rows(path)[1]}
     wanted = {
         (task, name, pool, algorithm)
         for name in list_splits()
         for task in load_split(name).tasks
         for pool in load_split(name).test
-        for algorithm in ("zero-action", "random") + (() if task == "hopper" else ("oracle",))  # the oracle controls arms
+        for algorithm in ("zero-action", "random") + (() if task == "hopper" else ("oracle",))  # it controls arms
     }
     assert len(wanted) > 250 and sorted(wanted - present) == []

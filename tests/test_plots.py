@@ -23,6 +23,18 @@ def _drawn(path):
     return image.shape[0] > 100 and image.std() > 5  # a figure, not a blank page
 
 
+def _keep_axes(monkeypatch):
+    """Each figure's axes as `plots` saves it, by the PNG's name (without `.png`)."""
+    drawn, save = {}, plots._save
+
+    def keep_axes(figure, path):
+        drawn[path.stem] = figure.axes
+        return save(figure, path)
+
+    monkeypatch.setattr(plots, "_save", keep_axes)
+    return drawn
+
+
 def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys, monkeypatch):
     """Curves: each algorithm's mean over seeds, with the band from the lowest to the highest
     seed; zero-shot: per pool a bar of the trials' mean with their std, pooled over seeds."""
@@ -32,13 +44,7 @@ def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys, monkeypatch)
     for seed in (0, 1):
         ddpg = _fake_run(tmp_path, f"ddpg-{seed}", seed, [0.1, 0.2 + seed / 10], algorithm="ddpg-her")
         _with_progress(ddpg, [(500, 0.0)])
-    drawn, save = {}, plots._save
-
-    def keep_axes(figure, path):
-        drawn[path.stem] = figure.axes
-        return save(figure, path)
-
-    monkeypatch.setattr(plots, "_save", keep_axes)
+    drawn = _keep_axes(monkeypatch)
     for kind in ("curves", "zero-shot"):
         out = tmp_path / f"{kind}.png"
         assert main(["plot", kind, "--split", "reacher-E", "--runs", str(tmp_path), "--out", str(out)]) == 0
@@ -109,12 +115,10 @@ def test_damping_violins_show_each_ranges_success_and_its_episodes_distances_and
     _damping_run(tmp_path, "hcp-e-0", 0, "hcp-e", {pool: trials[:1] for pool, trials in episodes.items()})
     _damping_run(tmp_path, "hcp-e-1", 1, "hcp-e", {pool: trials[1:] for pool, trials in episodes.items()})
     _damping_run(tmp_path, "ddpg-0", 0, "ddpg-her", episodes, episodes=False)
-    out, drawn = tmp_path / "damping.png", []
-    save = plots._save
-    monkeypatch.setattr(plots, "_save", lambda figure, path: (drawn.append(figure.axes), save(figure, path))[1])
+    out, drawn = tmp_path / "damping.png", _keep_axes(monkeypatch)
     assert main(["plot", "damping", "--runs", str(tmp_path), "--out", str(out)]) == 0
     assert _drawn(out)
-    ((success, distance, length),) = drawn
+    ((success, distance, length),) = drawn.values()  # one figure
     for axes in (success, distance, length):
         assert [label.get_text() for label in axes.get_xticklabels()] == ["0.01-2", "2-10", "40-50"]
     ddpg, hcp_e = success.containers  # one error bar per algorithm, sorted by name

@@ -23,9 +23,8 @@ def test_run_trains_and_saves_with_provenance(tmp_path, capsys):
     assert run["split_sha256"] == split_sha256("reacher-E")
     assert run["bank_sha256"] == load_split("reacher-E").bank_sha256
     assert run["task"] == "reacher" and run["pool"] == "train" and run["budget"] == {"episodes": 1, "steps": None}
-    assert "pybullet" in run["packages"] and run["device"] in ("cpu", "cuda")
-    assert "cores" in run["machine"] and run["protocol"]["test_trials"] == 1
     assert {"pybullet", "pin", "gymnasium", "numpy", "torch"} <= set(run["packages"])
+    assert run["device"] in ("cpu", "cuda") and "cores" in run["machine"] and run["protocol"]["test_trials"] == 1
     assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", run["git_commit"])  # the tests run in the checkout
     assert run["command"] == " ".join(sys.argv) and run["seed"] == 0 and run["preset"] == "smoke"
     zero = get_algorithm("zero-action")

@@ -14,6 +14,7 @@ from pathlib import Path
 from hcp_bench.robots.export import EXPORT_FORMATS
 from hcp_bench.robots.types import ROBOT_TYPES
 from hcp_bench.robots.urdf import TOOLS
+from hcp_bench.runner.invocation import command_line, recording
 
 GRID_TYPES = ("A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "fetch_like", "hopper")
 
@@ -777,9 +778,11 @@ class RunsFailed(Exception):
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    arguments = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(arguments)
     try:
-        args.run(args)
+        with recording(command_line(arguments)):  # what runs record as the line that made them
+            args.run(args)
         sys.stdout.flush()  # here, not at exit: a pipe's reader may be gone (stdout to a pipe is buffered)
     except UserError as error:
         print(f"hcp-bench: error: {error}", file=sys.stderr)

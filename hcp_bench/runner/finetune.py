@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -36,6 +35,7 @@ from hcp_bench.algorithms import Algorithm, construct, get_algorithm
 from hcp_bench.algorithms.protocol import recorded_config
 from hcp_bench.files import read_json
 from hcp_bench.runner.evaluation import check_evaluation, evaluate_pool
+from hcp_bench.runner.invocation import recorded_command
 from hcp_bench.runner.train import (
     VALIDATION_HOPPER_STEPS,
     CannotRun,
@@ -235,7 +235,7 @@ def _plan(directory: Path, info: dict, request: FinetuneRequest, schedule: dict,
         "checkpoint_sha256": file_sha256(checkpoint),
         "score_seed": SCORE_SEED,
         "git_commit": git_commit(),
-        "command": " ".join(sys.argv),
+        "command": recorded_command(),
         "started_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
     write_json(path, plan)

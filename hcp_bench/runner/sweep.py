@@ -20,13 +20,13 @@ Backends:
 from __future__ import annotations
 
 import os
-import sys
 import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from hcp_bench.algorithms import Budget
+from hcp_bench.runner.invocation import recorded_command, recording
 from hcp_bench.runner.train import RunRequest
 
 BACKENDS = ("local", "ray")
@@ -299,9 +299,11 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=context, initializer=_start_worker, initargs=(os.getpid(), started)
     )
+    command = recorded_command()
     try:
         futures = {
-            pool.submit(_worker_run, index, requests[index], retries - breaks[index]): index for index in indices
+            pool.submit(_worker_run, index, requests[index], retries - breaks[index], command): index
+            for index in indices
         }
         for future in as_completed(futures):  # as each finishes
             while not started.empty():  # read as they come: a full pipe would block the workers
@@ -364,9 +366,10 @@ def _start_worker(parent: int, started) -> None:
     exit_with_parent(parent)
 
 
-def _worker_run(index: int, request: RunRequest, retries: int) -> dict[str, Any]:
+def _worker_run(index: int, request: RunRequest, retries: int, command: str) -> dict[str, Any]:
     _started_runs.put(index)
-    return run_or_resume(request, retries)
+    with recording(command):  # the sweep's line: a spawned worker's own is the parent's `sys.argv`
+        return run_or_resume(request, retries)
 
 
 def exit_with_parent(parent: int, period: float = 1.0) -> None:
@@ -400,7 +403,7 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
     pending: dict[Any, int] = {}
     try:
         task = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_run)
-        command = list(sys.argv)  # each run records the sweep's command, not a Ray worker's
+        command = recorded_command()  # each run records the sweep's command, not a Ray worker's
         for index, request in enumerate(requests):  # each held as submitted: a Ctrl-C here cancels it too
             pending[task.remote(request, command)] = index
         outcomes: list[dict[str, Any]] = [{} for _ in requests]
@@ -428,12 +431,11 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
             ray.shutdown()
 
 
-def _ray_run(request: RunRequest, command: Sequence[str] = ()) -> dict[str, Any]:
+def _ray_run(request: RunRequest, command: str) -> dict[str, Any]:
     """A Ray task: one run (resumed from its checkpoint when Ray retries it), recording the
     sweep's `command` line as the one that made it."""
-    if command:
-        sys.argv = list(command)
-    outcome = run_or_resume(request, retries=0)
+    with recording(command):
+        outcome = run_or_resume(request, retries=0)
     if outcome["status"] == "failed" and outcome.get("retry", True):
         raise RuntimeError(outcome["error"])  # Ray retries the task, which resumes the run
     return outcome

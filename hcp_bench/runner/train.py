@@ -51,6 +51,7 @@ from hcp_bench.algorithms.protocol import EnvFactory, recorded_config
 from hcp_bench.envs.tasks import UNCHECKED, get_task
 from hcp_bench.files import BrokenFile, atomic_path, read_json, remove_stale_temporaries
 from hcp_bench.robots.splits import load_split, split_sha256
+from hcp_bench.runner.invocation import recorded_command
 
 PRESETS = ("smoke", "cpu", "paper")
 PRESET_BUDGETS: dict[str, dict[str, Budget]] = {
@@ -634,7 +635,7 @@ def record_resume(directory: Path, counts: dict[str, int], device: str = "auto")
         "device": resolved,
         "machine": _machine(resolved),
         "git_commit": git_commit(),
-        "command": " ".join(sys.argv),
+        "command": recorded_command(),
         "at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
     write_json(directory / "run.json", {**info, "resumes": [*info.get("resumes", ()), resume]})
@@ -1179,7 +1180,7 @@ def _provenance(request: RunRequest, algorithm_class, config, task: str, device:
         "python": sys.version.split()[0],
         "platform": platform.platform(),
         "machine": _machine(device),
-        "command": " ".join(sys.argv),
+        "command": recorded_command(),
     }
 
 

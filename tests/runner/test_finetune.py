@@ -26,6 +26,7 @@ def test_both_arms_are_scored_before_and_while_they_train(trained, capsys):
     assert capsys.readouterr().out.strip().endswith(str(directory))
     plan = json.loads((directory / "finetune.json").read_text())
     assert plan["start"]["episodes"] == 5 and plan["schedule"]["budget"] == 4 and plan["pool"] == "test:E"
+    assert plan["command"] == " ".join(["hcp-bench", *argv, "--robots", "2"])
     for arm in ("pretrained", "scratch"):
         rows = read_progress(directory / arm)
         assert [int(row["episodes"]) for row in rows] == [0, 2, 4]

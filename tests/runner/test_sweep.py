@@ -15,6 +15,7 @@ import pytest
 from hcp_bench.algorithms import Budget
 from hcp_bench.cli import main
 from hcp_bench.runner import sweep as sweep_module
+from hcp_bench.runner.invocation import recording
 from hcp_bench.runner.sweep import check_ray_address, parse_seeds, run_or_resume, sweep_requests
 
 
@@ -146,6 +147,8 @@ def test_a_local_sweep_runs_every_combination_then_skips_them_and_builds_the_boa
         "zero-action-hopper-seed0",
         "zero-action-hopper-seed1",
     ]
+    for path in runs.glob("*/run.json"):  # the sweep's line, not the spawned worker's (pytest's)
+        assert json.loads(path.read_text())["command"] == "hcp-bench " + " ".join(argv)
     assert sorted((row["algorithm"], row["seeds"]) for row in _rows(boards / "hopper.csv")) == [
         ("random", "2"),
         ("zero-action", "2"),
@@ -239,8 +242,8 @@ def test_a_ray_task_that_fails_raises_so_that_rays_retry_resumes_it_from_its_che
     (request,) = sweep_requests(["ddpg-her"], ["reacher-E"], [0], budget=Budget(episodes=10), out=tmp_path)
     calls = _fails_once_after_five_episodes(monkeypatch)
     with pytest.raises(RuntimeError, match="the machine went away"):
-        sweep_module._ray_run(request)
-    outcome = sweep_module._ray_run(request)  # as Ray's retry calls it
+        sweep_module._ray_run(request, "hcp-bench sweep ...")
+    outcome = sweep_module._ray_run(request, "hcp-bench sweep ...")  # as Ray's retry calls it
     assert outcome["status"] == "finished" and calls == [0, 5]
     assert [row["episodes"] for row in _rows(request.directory / "progress.csv")] == ["5", "10"]
 
@@ -333,7 +336,8 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     runs, boards = tmp_path / "runs", tmp_path / "boards"
     requests = sweep_requests(["zero-action"], ["hopper"], [0, 1], budget=Budget(steps=1), out=runs)
     requests += sweep_requests(["ddpg-her"], ["hopper"], [0], budget=Budget(steps=1), out=runs)
-    outcomes = sweep_module.sweep(requests, backend="ray", workers=2, boards=boards, report=lambda line: None)
+    with recording("hcp-bench sweep --backend ray ..."):  # as `main` holds the sweep's line
+        outcomes = sweep_module.sweep(requests, backend="ray", workers=2, boards=boards, report=lambda line: None)
     assert [outcome["status"] for outcome in outcomes] == ["finished", "finished", "failed"]
     assert "cannot train on hopper" in outcomes[2]["error"]
     log = (requests[2].directory / "sweep.log").read_text()
@@ -342,7 +346,7 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     (row,) = _rows(boards / "hopper.csv")
     assert row["algorithm"] == "zero-action" and row["seeds"] == "2"
     recorded = json.loads((requests[0].directory / "run.json").read_text())["command"]
-    assert recorded == " ".join(sys.argv)  # the driver's command, not the Ray worker's
+    assert recorded == "hcp-bench sweep --backend ray ..."  # the driver's line, not the Ray worker's
 
 
 def test_ctrl_c_cancels_a_sweeps_tasks_on_a_ray_cluster_it_did_not_start(tmp_path):

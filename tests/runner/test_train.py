@@ -2,7 +2,6 @@
 
 import json
 import re
-import sys
 
 import pytest
 
@@ -26,7 +25,9 @@ def test_run_trains_and_saves_with_provenance(tmp_path, capsys):
     assert {"pybullet", "pin", "gymnasium", "numpy", "torch"} <= set(run["packages"])
     assert run["device"] in ("cpu", "cuda") and "cores" in run["machine"] and run["protocol"]["test_trials"] == 1
     assert re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", run["git_commit"])  # the tests run in the checkout
-    assert run["command"] == " ".join(sys.argv) and run["seed"] == 0 and run["preset"] == "smoke"
+    assert run["seed"] == 0 and run["preset"] == "smoke"
+    # the line `main` was given, not this process's (pytest's): the line that makes the run again
+    assert run["command"] == f"hcp-bench run --algo zero-action --split reacher-E --episodes 1 --out {tmp_path}"
     zero = get_algorithm("zero-action")
     zero.load(directory / "checkpoint.pt", training_env_factory(zero, "reacher-E", "reacher"))
     assert "finished" in capsys.readouterr().out
@@ -275,7 +276,10 @@ def test_a_killed_run_resumes_and_no_row_is_lost(tmp_path):
     rows = _progress(directory)
     assert [int(row["episodes"]) for row in rows] == [5, 10, 15]
     (resume,) = json.loads((directory / "run.json").read_text())["resumes"]  # its commit, for the row's provenance
-    assert set(resume) >= {"episodes", "git_commit", "command", "at"} and resume["episodes"] in (0, 5, 10, 15)
+    assert set(resume) >= {"episodes", "git_commit", "at"} and resume["episodes"] in (0, 5, 10, 15)
+    assert resume["command"] == f"hcp-bench run --resume {directory}"
+    started = json.loads((directory / "run.json").read_text())["command"]  # from `python -m hcp_bench`'s argv
+    assert started == " ".join(["hcp-bench", *command[3:], "--episodes", "15", "--out", str(out)])
     # the rows written before the kill are kept as they were; a row whose checkpoint the kill
     # cut off (each row is written first) is measured again by the policy that reaches it
     kept = [row for row in before if int(row["episodes"]) <= resume["episodes"]]

@@ -11,6 +11,7 @@ import subprocess
 import sys
 
 import gymnasium
+import numpy as np
 import pytest
 
 from hcp_bench.algorithms import get_algorithm, registrations
@@ -66,3 +67,72 @@ def test_the_plugin_reports_each_episode_and_stops_when_told():
     stopped = []
     algorithm.train(Budget(episodes=2), callback=lambda progress: stopped.append(progress) or True)
     assert stopped[0].steps == 600 and algorithm.model.num_timesteps == 600  # stopped after its first episode
+
+
+def _with_payload(model_zip: bytes, payload) -> bytes:
+    """An SB3 saved model whose serialised learning-rate schedule is `payload`, pickled."""
+    import base64
+    import io
+    import zipfile
+
+    import cloudpickle
+
+    source, crafted = zipfile.ZipFile(io.BytesIO(model_zip)), io.BytesIO()
+    with zipfile.ZipFile(crafted, "w") as target:
+        for name in source.namelist():
+            content = source.read(name)
+            if name == "data":
+                data = json.loads(content)
+                data["lr_schedule"][":serialized:"] = base64.b64encode(cloudpickle.dumps(payload)).decode()
+                content = json.dumps(data).encode()
+            target.writestr(name, content)
+    return crafted.getvalue()
+
+
+class _TouchOnUnpickling:
+    def __init__(self, path) -> None:
+        self.path = path
+
+    def __reduce__(self):
+        import pathlib
+
+        return (pathlib.Path.touch, (pathlib.Path(self.path),))
+
+
+def test_a_checkpoint_whose_sb3_model_would_run_code_is_read_without_running_it(tmp_path):
+    """SB3's `SAC.load` unpickles the zip's serialised entries, so a crafted checkpoint would
+    run code on `run --resume` or `eval --run`; the plug-in takes only the zip's tensors and
+    counters, and gets the same model back."""
+    import io
+
+    import torch
+    from stable_baselines3 import SAC
+
+    from hcp_bench.algorithms import Budget
+
+    plugin = get_algorithm("sb3-sac-her")
+    factory = training_env_factory(plugin, "reacher-E", "reacher")
+    trained = plugin(plugin.preset("smoke"), factory, seed=0)
+    trained.train(Budget(steps=450))  # 50 gradient steps: its tensors are not a fresh model's
+    marker = tmp_path / "ran"
+    crafted = _with_payload(trained.state_dict()["sb3_model_zip"].numpy().tobytes(), _TouchOnUnpickling(marker))
+    with pytest.raises(Exception):  # noqa: B017, PT011 - whatever SB3 makes of the payload's None
+        SAC.load(io.BytesIO(crafted))
+    assert marker.exists()  # the payload is live
+    marker.unlink()
+    restored = plugin(plugin.preset("smoke"), factory, seed=1)
+    restored.load_state_dict({"sb3_model_zip": torch.frombuffer(bytearray(crafted), dtype=torch.uint8)})
+    assert not marker.exists()
+    saved, loaded = trained.model.policy.state_dict(), restored.model.policy.state_dict()
+    assert saved.keys() == loaded.keys() and all(torch.equal(saved[name], loaded[name]) for name in saved)
+    assert torch.equal(trained.model.log_ent_coef, restored.model.log_ent_coef)
+    for name in ("actor", "critic"):  # Adam's moments too, for a resumed run
+        moments = getattr(trained.model, name).optimizer.state_dict()["state"]
+        again = getattr(restored.model, name).optimizer.state_dict()["state"]
+        assert moments.keys() == again.keys() and moments
+        assert all(torch.equal(moments[i][key], again[i][key]) for i in moments for key in moments[i])
+    assert (restored.model.num_timesteps, restored.model._n_updates) == (450, trained.model._n_updates) != (450, 0)
+    env = factory(0)
+    observation, _ = env.reset(seed=0)
+    assert np.array_equal(restored.act(observation), trained.act(observation))
+    env.close()

@@ -9,24 +9,30 @@ HER samples finished episodes only, so `learning_starts` is at least one 200-ste
 `copy_info_dict=True` hands each transition's `info` to `compute_reward`, so relabelled rewards
 keep the action penalty. The checkpoint holds SB3's saved model (networks, optimisers,
 counters); SB3 does not save its replay buffer with the model, so a resumed run starts with an
-empty buffer.
+empty buffer. It is read without unpickling anything (`load_state_dict`).
 """
 
 from __future__ import annotations
 
 import io
+import json
+import zipfile
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.save_util import load_from_zip_file, recursive_setattr
 
 from hcp_bench.algorithms import Algorithm, Budget, Progress
 from hcp_bench.algorithms.config import check_fields
 
 EPISODE_STEPS = 200
 """Steps per training episode of the manipulator tasks, when the env does not say."""
+
+COUNTERS = ("num_timesteps", "_n_updates", "_episode_num")
+"""What a resumed SAC takes from its saved model's `data` besides the tensors."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -121,10 +127,34 @@ class SacHer(Algorithm):
     def load_state_dict(self, state: dict) -> None:
         """SB3's saved model, without its replay (SB3 saves that apart): the resumed run waits
         `learning_starts` fresh steps before its next gradient step, as a new run does, since
-        HER cannot sample an empty buffer."""
+        HER cannot sample an empty buffer.
+
+        Not through `SAC.load`, which unpickles the zip's serialised entries (spaces, schedules,
+        classes) with cloudpickle, so that a crafted checkpoint would run code, whatever
+        hcp-bench's `weights_only=True` refuses around it. The model is built again from the
+        config and env, as `SAC.load` would build it from those entries, and takes from the zip
+        only its tensors (read by SB3 with `weights_only=True`) and its counters (plain JSON).
+        """
         data = io.BytesIO(state["sb3_model_zip"].numpy().tobytes())
-        self.model = SAC.load(data, env=self.env, device=self.device)
-        self.model.learning_starts = self.model.num_timesteps + self.config.learning_starts
+        _, parameters, variables = load_from_zip_file(data, device=self.device, load_data=False)
+        model = self._new_model()
+        model.set_parameters(parameters, exact_match=True, device=self.device)
+        for name, tensor in (variables or {}).items():  # SAC's entropy coefficient, `log_ent_coef`
+            recursive_setattr(model, f"{name}.data", tensor.data)
+        for name, count in _counters(data).items():
+            setattr(model, name, count)
+        model.learning_starts = model.num_timesteps + self.config.learning_starts
+        self.model = model
+
+
+def _counters(zip_file: io.BytesIO) -> dict[str, int]:
+    """The `COUNTERS` of an SB3 saved model, read as JSON (nothing unpickled)."""
+    with zipfile.ZipFile(zip_file) as archive:
+        data = json.loads(archive.read("data"))
+    counters = {name: data.get(name) for name in COUNTERS}
+    if not all(isinstance(count, int) and count >= 0 for count in counters.values()):
+        raise ValueError(f"the saved SAC model's counters are not counts: {counters}")
+    return counters
 
 
 class _EachEpisode(BaseCallback):

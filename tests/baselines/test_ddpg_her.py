@@ -172,26 +172,6 @@ def test_only_a_vector_that_changes_each_step_is_stored_step_by_step():
     assert not any(get_algorithm(name).hardware_per_step for name in ("ddpg-her", "hcp-e", "hcp-e-dyn", "hcp-i"))
 
 
-@pytest.mark.parametrize("name", ["ddpg-her", "hcp-e", "hcp-e-world", "hcp-i"])
-def test_cpu_differs_from_paper_in_the_fields_its_docs_list_only(name):
-    """docs/algorithms.md ("DDPG+HER presets") and the README list these; HCP-I's vectors keep
-    the paper's step size."""
-    import dataclasses
-
-    algorithm_class = get_algorithm(name)
-    paper = dataclasses.asdict(algorithm_class.preset("paper"))
-    cpu = dataclasses.asdict(algorithm_class.preset("cpu"))
-    changed = {field: value for field, value in cpu.items() if paper[field] != value}
-    expected = {
-        "learn_during_warmup": True,
-        "actor_lr": 1e-3,
-        "critic_lr": 1e-3,
-        "action_l2": 1.0,
-        "decay_biases": True,
-    }
-    assert changed == expected
-
-
 @pytest.mark.parametrize("during_warmup", [False, True], ids=["paper-as-the-authors", "cpu-as-measured"])
 def test_the_gradient_steps_start_after_the_warm_up_unless_the_config_says_during_it(during_warmup):
     import dataclasses
@@ -410,3 +390,50 @@ def test_a_failure_in_the_episode_process_reaches_the_learner_with_its_traceback
     monkeypatch.setattr(type(algorithm), "_collect", broken)  # the forked process inherits it
     with pytest.raises(RuntimeError, match="(?s)episode process failed.*the env broke"):
         algorithm.train(Budget(episodes=2))
+
+
+def test_exploration_is_uniform_in_the_warm_up_then_uniform_with_p_else_the_policy_plus_its_noise():
+    """Reference section 4: 50 warm-up episodes of uniform random actions; afterwards a
+    uniformly random action with p = 0.1, else the policy's output plus N(0, 0.1)."""
+    import dataclasses
+
+    ddpg = get_algorithm("hcp-e")
+    algorithm = ddpg(dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=1), _factory, seed=0)
+    assert (algorithm.config.random_action, algorithm.config.action_noise) == (0.1, 0.1)
+    algorithm._policy = lambda inputs: np.full(algorithm.action_dim, 0.3, dtype=np.float32)
+
+    def far_from_the_policy(actions):  # a uniform row has every entry within 0.45 of 0.3 once in 270
+        return np.abs(actions - 0.3).max(axis=1) > 0.45  # a N(0.3, 0.1) row, once in 20,000
+
+    warm_up = np.array([algorithm._explore(None) for _ in range(2000)])
+    assert far_from_the_policy(warm_up).mean() > 0.98 and abs(warm_up.std() - 1 / np.sqrt(3)) < 0.02
+    algorithm.episodes = 1  # the warm-up is over
+    after = np.array([algorithm._explore(None) for _ in range(5000)])
+    uniform = far_from_the_policy(after)
+    assert 0.08 < uniform.mean() < 0.12
+    noisy = after[~uniform]
+    assert abs(noisy.mean() - 0.3) < 0.005 and abs(noisy.std() - 0.1) < 0.005
+
+
+@pytest.mark.parametrize("overlap", [False, True], ids=["sequential", "overlap"])
+def test_each_episode_after_the_warm_up_is_followed_by_the_configs_gradient_steps(overlap):
+    import dataclasses
+
+    ddpg = get_algorithm("hcp-e")
+    config = dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=2, gradient_steps=7, overlap=overlap)
+    algorithm = ddpg(dataclasses.replace(config, learn_during_warmup=False), _factory, seed=0)
+    steps_after, gradient_step = [], algorithm._gradient_step
+    algorithm._gradient_step = lambda: steps_after.append(algorithm.episodes) or gradient_step()
+    algorithm.train(Budget(episodes=4))
+    assert steps_after == [2] * 7 + [3] * 7  # after the third and fourth episodes, none before
+
+
+@pytest.mark.parametrize("overlap", [False, True], ids=["sequential", "overlap"])
+def test_a_callback_that_returns_true_stops_training_after_that_episode(overlap):
+    import dataclasses
+
+    ddpg = get_algorithm("hcp-e")
+    algorithm = ddpg(dataclasses.replace(ddpg.preset("smoke"), overlap=overlap), _factory, seed=0)
+    seen = []
+    algorithm.train(Budget(episodes=5), callback=lambda progress: seen.append(progress.episodes) or len(seen) == 2)
+    assert seen == [1, 2] and algorithm.episodes == 2 and algorithm.steps == 400

@@ -198,3 +198,11 @@ def test_an_error_in_an_actor_process_reaches_the_learner_with_its_traceback():
     with pytest.raises(RuntimeError, match="broken actor"):
         algorithm.train(Budget(steps=1))
     algorithm.close()
+
+
+def test_a_callback_that_returns_true_stops_training_after_that_rollout():
+    algorithm = PPO(_smoke(), _hopper, seed=0)
+    seen = []
+    algorithm.train(Budget(steps=10 * 8 * 16), callback=lambda progress: seen.append(progress.steps) or len(seen) == 2)
+    rollout = algorithm.config.actors * algorithm.config.rollout_steps
+    assert seen == [rollout, 2 * rollout] and algorithm.steps == 2 * rollout and algorithm.updates == 2

@@ -1,11 +1,13 @@
 """The example plug-in (`examples/plugin_sb3`): a separate package registers `sb3-sac-her`, and
 hcp-bench trains it through its command line without any change to hcp-bench.
 
-CI installs it (`pip install -e examples/plugin_sb3`, the README's test command); elsewhere the
-test is skipped.
+CI installs it (`pip install -e examples/plugin_sb3`, the README's test command); where its
+distribution is not installed, the tests that need it are skipped. Installed but not
+registered (an entry point renamed) fails.
 """
 
 import csv
+import importlib.metadata
 import json
 import subprocess
 import sys
@@ -17,9 +19,17 @@ import pytest
 from hcp_bench.algorithms import get_algorithm, registrations
 from hcp_bench.runner.train import training_env_factory
 
+
+def _installed() -> bool:
+    try:
+        importlib.metadata.distribution("hcp-sb3-plugin")
+    except importlib.metadata.PackageNotFoundError:
+        return False
+    return True
+
+
 pytestmark = pytest.mark.skipif(
-    "sb3-sac-her" not in registrations(),
-    reason="the example plug-in is not installed (pip install -e examples/plugin_sb3)",
+    not _installed(), reason="the example plug-in is not installed (pip install -e examples/plugin_sb3)"
 )
 
 

@@ -134,3 +134,12 @@ def test_the_readme_shell_commands_run_as_written(tmp_path):
         assert result.returncode == 0, f"README: {command!r} failed:\n{result.stderr[-2000:]}"
     assert (tmp_path / "board.md").read_text().count("hcp-e") >= 1  # the smoke run reached the board
     assert (tmp_path / "curves.png").stat().st_size > 0 and (tmp_path / "zero-shot.png").stat().st_size > 0
+
+
+def test_ci_and_the_readmes_test_command_install_the_example_plug_in():
+    """Without it, tests/test_plugin_example.py is skipped, and CI would pass without training
+    an outside plug-in through the command line, as issue 11 asks."""
+    ci = (README.parent / ".ci" / "run").read_text().splitlines()
+    assert any(line.startswith("pip install") and "-e examples/plugin_sb3" in line for line in ci)
+    test_command = next(line for line in README.read_text().splitlines() if line.endswith("python -m pytest -q"))
+    assert "pip install -e '.[test]' -e examples/plugin_sb3 &&" in test_command

@@ -99,3 +99,26 @@ def test_the_registry_imports_neither_torch_nor_pybullet():
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert result.stdout.split() == ["False", "False"]
+
+
+def test_the_algorithms_depend_on_the_env_contract_only_not_on_pybullet():
+    """Issue 11: algorithms see the env through Gymnasium (a Dict observation with `hardware`),
+    never the simulator: importing every module of the baselines (and the example plug-in,
+    where installed) loads neither PyBullet nor hcp-bench's simulator package."""
+    import subprocess
+    import sys
+
+    code = (
+        "import importlib, pkgutil, sys, hcp_baselines\n"
+        "for module in pkgutil.walk_packages(hcp_baselines.__path__, 'hcp_baselines.'):\n"
+        "    importlib.import_module(module.name)\n"
+        "try:\n"
+        "    import hcp_sb3_plugin\n"
+        "except ImportError:\n"
+        "    pass\n"
+        "print(len([name for name in sys.modules if name.startswith('hcp_baselines.')]), "
+        "'pybullet' in sys.modules, any(name.startswith('hcp_bench.sim') for name in sys.modules))"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    modules, pybullet, simulator = result.stdout.split()
+    assert int(modules) >= 10 and (pybullet, simulator) == ("False", "False")

@@ -41,12 +41,18 @@ def test_each_algorithm_trains_saves_loads_and_acts(name, tmp_path):
     algorithm_class = get_algorithm(name)
     factory = _factory(algorithm_class)
     algorithm = algorithm_class(algorithm_class.preset("smoke"), factory, seed=3)
-    algorithm.train(Budget(episodes=1))
+    env = factory()
+    observation, _ = env.reset(seed=0)
+    untrained = algorithm.agent(env).act(observation)
+    for _ in range(3 if algorithm_class.learns else 1):  # a plug-in may wait (SB3's learning_starts: 2 episodes)
+        algorithm.train(Budget(episodes=1))
+        if not np.array_equal(algorithm.agent(env).act(observation), untrained):
+            break
+    if algorithm_class.learns:  # it learned something: its policy moved
+        assert not np.array_equal(algorithm.agent(env).act(observation), untrained)
     path = algorithm.save(tmp_path / f"{name}.pt")
     restored = algorithm_class.load(path, factory)
     assert restored.seed == 3 and restored.config == algorithm.config
-    env = factory()
-    observation, _ = env.reset(seed=0)
     trained = counts_of(algorithm)  # {} for a plug-in that does not count (sb3-sac-her)
     if algorithm_class.learns:  # the trained policy itself came back, not a fresh one from its config
         assert counts_of(restored) == trained and trained.get("episodes", 1) >= 1

@@ -76,3 +76,32 @@ def test_adapting_everything_trains_the_networks_too_and_the_adapted_vectors_are
     assert torch.equal(restored.embedding.vectors, algorithm.embedding.vectors)
     with pytest.raises(ValueError, match="mode"):
         algorithm.adapt(["E-test-0002"], episodes=1, mode="networks")
+
+
+def test_a_resumed_run_equals_an_uninterrupted_one_vectors_included(tmp_path):
+    straight = _trained(seed=5, episodes=3)
+    resumed = HCP_I.load(_trained(seed=5, episodes=2).save(tmp_path / "hcp-i.pt"), _factory)
+    resumed.train(Budget(episodes=1))
+    assert torch.equal(straight.embedding.vectors, resumed.embedding.vectors)  # their Adam state came back too
+    assert all(torch.equal(a, b) for a, b in zip(_network_parameters(straight), _network_parameters(resumed)))
+
+
+def test_adapt_plays_its_episodes_on_each_new_robot_in_turn_from_a_replay_of_theirs_alone():
+    algorithm = _trained()
+    training_replay = algorithm.buffer.size
+    robots, played, replay_sizes, steps = ["E-test-0000", "E-test-0001"], [], [], []
+    reset, gradient_step = algorithm.env.reset, algorithm._gradient_step
+
+    def spied_reset(**kwargs):
+        observation, info = reset(**kwargs)
+        played.append(info["robot_id"])
+        replay_sizes.append(algorithm.buffer.size)
+        return observation, info
+
+    algorithm.env.reset = spied_reset
+    algorithm._gradient_step = lambda **kwargs: steps.append(algorithm.buffer.size) or gradient_step(**kwargs)
+    algorithm.adapt(robots, episodes=2, mode="embedding")
+    assert played == robots * 2  # round robin, `episodes` each
+    per_episode = len(steps) // 4
+    assert per_episode == algorithm.config.gradient_steps and replay_sizes[0] == 0  # a fresh replay, theirs only
+    assert replay_sizes == [0, *steps[::per_episode][:3]] and algorithm.buffer.size == training_replay

@@ -118,6 +118,9 @@ def test_actors_in_two_worker_processes_give_whole_rollouts_and_training_resumes
     algorithm.close()
     for name, value in algorithm.model.state_dict().items():
         assert torch.equal(value, restored.model.state_dict()[name]), name
+    moments, again = algorithm.optimiser.state_dict()["state"], restored.optimiser.state_dict()["state"]
+    assert moments and moments.keys() == again.keys()  # Adam's moments, for a resumed run's next update
+    assert all(torch.equal(moments[i][key], again[i][key]) for i in moments for key in moments[i])
     restored.train(Budget(steps=1))  # rounds up to one whole rollout
     assert restored.steps == 128 and restored.updates == 2
     restored.close()

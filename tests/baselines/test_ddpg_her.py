@@ -437,3 +437,27 @@ def test_a_callback_that_returns_true_stops_training_after_that_episode(overlap)
     seen = []
     algorithm.train(Budget(episodes=5), callback=lambda progress: seen.append(progress.episodes) or len(seen) == 2)
     assert seen == [1, 2] and algorithm.episodes == 2 and algorithm.steps == 400
+
+
+def test_every_stored_transition_has_the_envs_reward_and_is_terminal_exactly_where_it_reaches_its_goal():
+    """After real episodes, each row of the replay (real and relabelled goals alike) carries
+    what the env's `compute_reward` pays for its goal, with its action's penalty, and is
+    terminal where, and only where, its next position is within the success distance."""
+    import dataclasses
+
+    from hcp_bench.envs.goal_env import ACTION_PENALTY, SUCCESS_DISTANCE
+
+    ddpg = get_algorithm("hcp-e")
+    algorithm = ddpg(dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=1), _factory, seed=0)
+    algorithm.train(Budget(episodes=2))
+    rows = {name: values[: algorithm.buffer.size] for name, values in algorithm.buffer.data.items()}
+    assert len(rows["reward"]) == 2 * (200 - LATER_GOALS - 1) * (2 + LATER_GOALS)
+    penalties = ACTION_PENALTY * np.sum(rows["action"].astype(float) ** 2, axis=1)  # 7 joints: the whole action
+    infos = [{"action_penalty": penalty} for penalty in penalties]
+    paid = algorithm.env.unwrapped.compute_reward(rows["next_achieved"], rows["goal"], infos)
+    np.testing.assert_allclose(rows["reward"], paid, atol=1e-5)
+    reached = np.linalg.norm(rows["next_achieved"] - rows["goal"], axis=1) < SUCCESS_DISTANCE
+    assert reached.any() and not reached.all()
+    np.testing.assert_array_equal(rows["done"], reached.astype(np.float32))
+    observation, _ = algorithm.env.reset(seed=0)  # one robot: its HCP-E vector in every row
+    assert np.allclose(rows["hardware"], observation["hardware"]) and observation["hardware"].any()

@@ -4,7 +4,9 @@ An algorithm is built from a config (a frozen dataclass) and an env factory, tra
 budget, and gives the evaluator an `Agent`, which only needs `act(observation) -> action`.
 It depends on the env contract only (Gymnasium spaces; for the manipulators a Dict
 observation with `observation`, `achieved_goal`, `desired_goal` and, when the algorithm asks
-for one, `hardware`; `info["robot_id"]` at every reset and step; and two attributes of every
+for one, `hardware`; `info["robot_id"]` at every reset and step, and at every manipulator
+step `info["is_success"]` and `info["action_penalty"]`, which `compute_reward` takes to pay a
+relabelled goal as the env would; and two attributes of every
 hcp-bench env, read through wrappers with `env.get_wrapper_attr`: `pool`, the robots it
 draws from, and `robot_spec`, the robot loaded now), never on PyBullet. Learned embeddings use
 the last three: a vector per robot of the training pool, and an agent bound to its env

@@ -11,8 +11,9 @@ state and desired goal, and the robot's `hardware` vector when the variant has o
 authors' (the achieved goal, the POI's position, only with `achieved_goal_input`).
 
 `paper` is Table 3 exactly, with the authors' code for what the table leaves out. `cpu`
-(`CPU_CHANGES`) takes the gradient steps from the first episode, and steps ten times larger
-(lr 1e-3) with OpenAI's penalty on the actor's squared output: at the authors' input it
+(`CPU_CHANGES`) takes the gradient steps from the first episode, decays the critic's biases
+too, and takes steps ten times larger (lr 1e-3) with OpenAI's penalty on the actor's squared
+output: at the authors' input it
 reached 80 % and 90 % of the calibration goals within 3,000 episodes on seeds 0 and 1, where
 the paper's step sizes reached 40 % at best on seed 0 (docs/algorithms.md). `smoke` is a
 seconds-long run for tests.

@@ -139,7 +139,16 @@ goes on, --test-workers and --quiet apply), so they must be left at their defaul
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget, get_algorithm
     from hcp_bench.runner import RunRequest, plan_run, run_training
-    from hcp_bench.runner.train import PROTOCOLS, CannotRun, RunBusy, continue_run, default_budget, reopen, split_task
+    from hcp_bench.runner.train import (
+        PROTOCOLS,
+        CannotRun,
+        RunBusy,
+        RunExists,
+        continue_run,
+        default_budget,
+        reopen,
+        split_task,
+    )
 
     if args.resume is not None:
         given = [f"--{name.replace('_', '-')}" for name, unset in args.unset.items() if getattr(args, name) != unset]
@@ -148,7 +157,7 @@ def _run(args: argparse.Namespace) -> None:
         with reading_user_input():  # a missing or broken run directory, a device this machine lacks
             try:
                 reopened = reopen(args.resume, device=args.device, test_workers=args.test_workers)
-            except FileExistsError as error:  # finished
+            except RunExists as error:  # finished
                 raise UserError(str(error)) from error
         try:
             continue_run(reopened, bar=_show_bar(args))  # what fails from here on is not the user's
@@ -186,7 +195,7 @@ def _run(args: argparse.Namespace) -> None:
         plan = plan_run(request)
     try:
         run_training(plan, bar=_show_bar(args))
-    except (FileExistsError, CannotRun) as error:
+    except (RunExists, RunBusy, CannotRun) as error:  # the user's to settle; any other error is a bug
         raise UserError(str(error)) from error
 
 

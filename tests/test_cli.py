@@ -174,6 +174,21 @@ def test_a_library_error_keeps_its_traceback(tmp_path, monkeypatch):
         main(["robots", "sample", "--type", "E", "--out", str(tmp_path)])
 
 
+def test_a_file_exists_error_from_inside_a_run_keeps_its_traceback(tmp_path, monkeypatch):
+    """`run` reports the run directory's own refusals (a run already there, another process
+    running it) in one line; a FileExistsError from anywhere else in training is a bug: before,
+    `run` turned every one into exit 2."""
+    from hcp_bench.algorithms import get_algorithm
+
+    def broken(self, budget, callback=None):
+        raise FileExistsError("a bug in the library")
+
+    monkeypatch.setattr(get_algorithm("ddpg-her"), "train", broken)
+    argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
+    with pytest.raises(FileExistsError, match="a bug in the library"):
+        main(argv)
+
+
 def test_a_bad_count_is_a_user_error(tmp_path, capsys):
     assert main(["robots", "sample", "--type", "E", "--count", "-1", "--out", str(tmp_path)]) == 2
     assert "count" in capsys.readouterr().err

@@ -81,6 +81,11 @@ class CannotRun(ValueError):
     """The algorithm cannot be built on the task's env (raised before anything is written)."""
 
 
+class RunExists(FileExistsError):
+    """The run directory holds a run already: one to resume, or a finished one (raised before
+    anything is written). Any other FileExistsError from a run is a bug and keeps its traceback."""
+
+
 class RunBusy(FileExistsError):
     """Another process is training or testing the run in this directory (a `--resume` beside
     a sweep's worker, two sweeps on one `--out`): raised before anything is written."""
@@ -371,7 +376,7 @@ def run_training(run: RunRequest | RunPlan, report: Callable[[str], None] = prin
     request = plan.request
     directory = request.directory
     if (directory / "run.json").exists():
-        raise FileExistsError(
+        raise RunExists(
             f"{directory} already holds a run; resume it with --resume {directory}, or choose another --out or --seed"
         )
     factory = training_env_factory(plan.algorithm_class, request.split, plan.task)
@@ -414,7 +419,7 @@ class Reopened:
 
 def reopen(directory: str | Path, device: str | None = None, test_workers: int = 1) -> Reopened:
     """Reads the run in `directory` and loads its checkpoint, writing nothing: a ValueError or
-    FileNotFoundError for a missing or broken run directory, a FileExistsError for a finished
+    FileNotFoundError for a missing or broken run directory, a RunExists for a finished
     run (the command line reports these as the user's; what `continue_run` raises is not)."""
     directory = Path(directory)
     files = _files_now(directory)
@@ -424,7 +429,7 @@ def reopen(directory: str | Path, device: str | None = None, test_workers: int =
     if device is not None:  # where it runs now, not what it is: a CUDA run may go on on a CPU
         request = dataclasses.replace(request, device=device)
     if (directory / "evaluation.json").exists():  # before the plan: a finished run need not fit today's presets
-        raise FileExistsError(f"{directory} has finished (its evaluation.json is written); nothing to resume")
+        raise RunExists(f"{directory} has finished (its evaluation.json is written); nothing to resume")
     plan = plan_run(request)
     for kept in sorted((directory / TESTED).glob("*.json")):  # a broken one would stop the final test
         read_tested(kept)

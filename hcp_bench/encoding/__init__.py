@@ -7,6 +7,7 @@ import numpy as np
 from hcp_bench.encoding.dynamics import DYNAMICS_DIM, dynamics_encoding
 from hcp_bench.encoding.kinematic import (
     KINEMATIC_DIM,
+    TOOL_POSE_DIM,
     KinematicEncoder,
     kinematic_encoder,
     kinematic_encoding,
@@ -38,6 +39,7 @@ __all__ = [
     "KINEMATIC_DIM",
     "KINEMATIC_VARIANTS",
     "LENGTHS_DIM",
+    "TOOL_POSE_DIM",
     "KinematicEncoder",
     "dynamics_encoding",
     "encode",

@@ -9,7 +9,10 @@ For the actuated joints J_1..J_n in chain order, with F_0 the base frame, F_k th
 after the last joint, then (p_ee, r_ee) relative to F_n: 48 numbers.
 
 The `kinematic_world` variant is the authors' per-step form: at the current configuration q,
-p_k = o_k - o_{k-1} in world coordinates and r_k the same relative rotation.
+p_k = o_k - o_{k-1} in world coordinates and r_k the same relative rotation. Its offsets add up
+to the tool point's position, so it carries the tool's pose; `tool_pose(q)` is that pose alone
+(the tool point's world position and euler_xyz of the tool frame's rotation: 6 numbers), the
+input of the `ddpg-her-tool` control.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from hcp_bench.robots.urdf import render_urdf
 SLOT = 6
 KINEMATIC_DIM = SLOT * (MAX_JOINTS + 1)
 VARIANTS = ("kinematic", "kinematic_world")
+TOOL_POSE_DIM = 6
 
 
 def euler_xyz(rotation: np.ndarray) -> np.ndarray:
@@ -120,6 +124,13 @@ class KinematicEncoder:
         slots[used] = np.concatenate([np.asarray(offsets), euler_xyz(np.asarray(rotations))], axis=1)
         slots[np.abs(slots) < 1e-12] = 0.0  # rounding noise of the frame products, and -0.0
         return slots.reshape(-1)
+
+    def tool_pose(self, q: np.ndarray | None = None) -> np.ndarray:
+        """The tool point's world position and its frame's rotation (euler_xyz) at q: 6 numbers."""
+        origin, rotation = self.frames(q)[-1]
+        pose = np.concatenate([origin, euler_xyz(rotation)])
+        pose[np.abs(pose) < 1e-12] = 0.0
+        return pose
 
 
 def kinematic_encoder(

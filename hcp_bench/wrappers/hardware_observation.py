@@ -1,8 +1,9 @@
 """`HardwareObservation`: adds the robot's hardware vector to a Dict observation as `hardware`.
 
-Kinds: `kinematic` (HCP-E, once per robot), `kinematic_world` (recomputed every step from the
-current joint angles), `dynamics`, `lengths` (the true link lengths), `random`, or
-`robot_index` (the robot's position in the env's pool). Vector kinds combine with `+`, in
+Kinds: `kinematic` (HCP-E at q = 0, once per robot), `kinematic_world` (the authors' HCP-E,
+recomputed every step from the current joint angles), `tool_pose` (the tool point's world
+position and frame rotation at the current angles, 6 numbers), `dynamics`, `lengths` (the true
+link lengths), `random`, or `robot_index` (the robot's position in the env's pool). Vector kinds combine with `+`, in
 order: `kinematic+dynamics` (HCP-E + dynamics, 48 + 28 numbers), `lengths+dynamics` (the true
 parameters).
 """
@@ -20,20 +21,25 @@ from hcp_bench.encoding import (
     ENCODING_KINDS,
     KINEMATIC_DIM,
     LENGTHS_DIM,
+    TOOL_POSE_DIM,
     dynamics_encoding,
     kinematic_encoder,
     lengths_encoding,
     random_encoding,
 )
 
-VECTOR_KINDS = ENCODING_KINDS
+VECTOR_KINDS = (*ENCODING_KINDS, "tool_pose")
 KINDS = (*VECTOR_KINDS, "robot_index")
 """The single kinds; vector kinds also combine as `a+b`."""
 PER_ROBOT = {"kinematic": None, "dynamics": dynamics_encoding, "lengths": lengths_encoding, "random": random_encoding}
 """The kinds computed once per robot (the kinematic one by its encoder) and kept."""
-PER_STEP = {"kinematic_world": lambda encoder, q: encoder.encode(q, world=True)}
+PER_STEP = {
+    "kinematic_world": lambda encoder, q: encoder.encode(q, world=True),
+    "tool_pose": lambda encoder, q: encoder.tool_pose(q),
+}
 """The kinds recomputed at every step, each from the robot's kinematic encoder and its
-configuration q (HCP-E at q, in world axes, as the authors compute it)."""
+configuration q, the simulator's joint angles without the observation noise (HCP-E at q, in
+world axes, as the authors compute it; the tool's pose at q)."""
 
 
 def kind_parts(kind: str) -> tuple[str, ...]:
@@ -74,6 +80,7 @@ class HardwareObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordCo
         bounds = {
             "kinematic": (-np.inf, np.inf, KINEMATIC_DIM),
             "kinematic_world": (-np.inf, np.inf, KINEMATIC_DIM),
+            "tool_pose": (-np.inf, np.inf, TOOL_POSE_DIM),
             "dynamics": (0.0, np.inf, DYNAMICS_DIM),
             "lengths": (-np.inf, np.inf, LENGTHS_DIM),
             "random": (0.0, 1.0, DYNAMICS_DIM),

@@ -68,7 +68,7 @@ def test_her_stores_a_vector_that_changes_each_step_with_its_step_and_the_next_o
 
 
 def test_paper_spares_the_critics_biases_from_weight_decay_as_the_authors_and_cpu_decays_them_as_measured():
-    hcp_e = get_algorithm("hcp-e")
+    hcp_e = get_algorithm("hcp-e-static")
     for preset, spared in (("paper", True), ("cpu", False)):
         algorithm = hcp_e(hcp_e.preset(preset), _factory, seed=0)
         decay = {
@@ -95,7 +95,7 @@ def _world_factory(index=0):
     return _factory(index, kind="kinematic_world")
 
 
-def test_hcp_e_world_stores_and_acts_with_each_steps_vector_of_the_authors_form():
+def test_hcp_e_stores_and_acts_with_each_steps_vector_of_the_authors_form():
     """The authors' per-step vector (`kinematic_world`): its position offsets add up to the
     tool's position, so each transition carries the vector of its own configuration, and the
     target's input the next one's."""
@@ -103,8 +103,8 @@ def test_hcp_e_world_stores_and_acts_with_each_steps_vector_of_the_authors_form(
 
     from hcp_bench.encoding.kinematic import KINEMATIC_DIM
 
-    hcp_e_world = get_algorithm("hcp-e-world")
-    algorithm = hcp_e_world(hcp_e_world.preset("smoke"), _world_factory, seed=0)
+    hcp_e = get_algorithm("hcp-e")
+    algorithm = hcp_e(hcp_e.preset("smoke"), _world_factory, seed=0)
     episode, _ = algorithm._collect()
     assert episode.hardware.shape == episode.next_hardware.shape == (len(episode.action), KINEMATIC_DIM)
     offsets = episode.hardware.reshape(len(episode.action), -1, 6)[:, :, :3]  # each slot: position, rotation
@@ -134,7 +134,7 @@ def test_the_policy_sees_the_poi_position_only_when_the_config_says(with_achieve
     input part of what HCP-E adds."""
     import dataclasses
 
-    hcp_e = get_algorithm("hcp-e")
+    hcp_e = get_algorithm("hcp-e-static")
     assert hcp_e.preset("paper").achieved_goal_input is False and hcp_e.preset("cpu").achieved_goal_input is False
     config = dataclasses.replace(hcp_e.preset("smoke"), achieved_goal_input=with_achieved)
     algorithm = hcp_e(config, _factory, seed=0)
@@ -144,7 +144,7 @@ def test_the_policy_sees_the_poi_position_only_when_the_config_says(with_achieve
     assert np.array_equal(algorithm.act(observation), algorithm.act(moved)) != with_achieved
 
 
-@pytest.mark.parametrize("name", ["hcp-e", "hcp-e-world"])
+@pytest.mark.parametrize("name", ["hcp-e-static", "hcp-e"])
 def test_a_resumed_run_equals_an_uninterrupted_one(name, tmp_path):
     algorithm_class = get_algorithm(name)
     factory = _world_factory if algorithm_class.hardware_per_step else _factory
@@ -158,7 +158,7 @@ def test_a_resumed_run_equals_an_uninterrupted_one(name, tmp_path):
     assert resumed.episodes == straight.episodes == 3 and resumed.buffer.size == straight.buffer.size
     for name, value in straight.actor.state_dict().items():
         assert torch.equal(value, resumed.actor.state_dict()[name]), name
-    for column, values in straight.buffer.data.items():  # the next step's vectors too, for hcp-e-world
+    for column, values in straight.buffer.data.items():  # the next step's vectors too, for hcp-e
         assert np.array_equal(values, resumed.buffer.data[column]), column
 
 
@@ -168,15 +168,16 @@ def test_only_a_vector_that_changes_each_step_is_stored_step_by_step():
     class WorldAndDynamics(DdpgHer):  # a variant a third party might write
         name, hardware = "test-world-dyn", "kinematic_world+dynamics"
 
-    assert WorldAndDynamics.hardware_per_step and get_algorithm("hcp-e-world").hardware_per_step
-    assert not any(get_algorithm(name).hardware_per_step for name in ("ddpg-her", "hcp-e", "hcp-e-dyn", "hcp-i"))
+    per_step = ("hcp-e", "hcp-e-dyn", "ddpg-her-tool")
+    assert WorldAndDynamics.hardware_per_step and all(get_algorithm(name).hardware_per_step for name in per_step)
+    assert not any(get_algorithm(name).hardware_per_step for name in ("ddpg-her", "hcp-e-static", "hcp-i"))
 
 
 @pytest.mark.parametrize("during_warmup", [False, True], ids=["paper-as-the-authors", "cpu-as-measured"])
 def test_the_gradient_steps_start_after_the_warm_up_unless_the_config_says_during_it(during_warmup):
     import dataclasses
 
-    ddpg = get_algorithm("hcp-e")  # as ddpg-her, with the kinematic vector this file's envs carry
+    ddpg = get_algorithm("hcp-e-static")  # as ddpg-her, with the kinematic vector this file's envs carry
     assert ddpg.preset("paper").learn_during_warmup is False and ddpg.preset("cpu").learn_during_warmup is True
     config = dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=2, learn_during_warmup=during_warmup)
     algorithm = ddpg(config, _factory, seed=0)
@@ -186,30 +187,31 @@ def test_the_gradient_steps_start_after_the_warm_up_unless_the_config_says_durin
 
 
 def test_the_variants_are_one_implementation_configured():
-    names = ("ddpg-her", "hcp-e", "hcp-e-world", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random", "hcp-i")
+    names = ("ddpg-her", "hcp-e", "hcp-e-static", "ddpg-her-tool", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random")
+    names += ("hcp-i",)
     classes = {name: get_algorithm(name) for name in names}
-    kinds = {None, "kinematic", "kinematic_world", "kinematic+dynamics", "dynamics", "random"}
+    kinds = {None, "kinematic", "kinematic_world", "tool_pose", "kinematic_world+dynamics", "dynamics", "random"}
     assert {cls.hardware for cls in classes.values()} == kinds
     assert all(cls.train is classes["ddpg-her"].train for cls in classes.values())
-    assert classes["hcp-e"].preset("paper") == classes["ddpg-her"].preset("paper")
+    assert classes["hcp-e-static"].preset("paper") == classes["ddpg-her"].preset("paper")
 
 
 @pytest.mark.parametrize(
     "name, changes",
     [
-        ("hcp-e", {}),
-        ("hcp-e", {"action_l2": 0.5}),
+        ("hcp-e-static", {}),
+        ("hcp-e-static", {"action_l2": 0.5}),
         ("hcp-i", {}),
-        ("hcp-e", {"achieved_goal_input": True}),
-        ("hcp-e-world", {}),
-        ("hcp-e", {"decay_biases": True}),
+        ("hcp-e-static", {"achieved_goal_input": True}),
+        ("hcp-e", {}),
+        ("hcp-e-static", {"decay_biases": True}),
     ],
     ids=[
-        "hcp-e",
+        "hcp-e-static",
         "action-penalty",
         "hcp-i-vectors",
         "achieved-goal-input",
-        "hcp-e-world-next-vectors",
+        "hcp-e-next-vectors",
         "biases-decayed",
     ],
 )
@@ -311,7 +313,7 @@ def test_overlapped_episodes_are_played_with_the_weights_from_one_episode_back(m
 
     from hcp_baselines.ddpg_her import collector
 
-    hcp_e = get_algorithm("hcp-e")
+    hcp_e = get_algorithm("hcp-e-static")
     config = dataclasses.replace(
         hcp_e.preset("smoke"), overlap=True, warmup_episodes=0, random_action=0.0, action_noise=0.0
     )
@@ -365,11 +367,11 @@ def test_hcp_i_plays_overlapped_episodes_with_its_learned_vectors(monkeypatch):
     assert not np.array_equal(sent[0]["vectors"], sent[3]["vectors"])  # the learned vectors reached the process
 
 
-def test_hcp_e_world_plays_overlapped_episodes_storing_each_steps_vector():
+def test_hcp_e_plays_overlapped_episodes_storing_each_steps_vector():
     import dataclasses
 
-    hcp_e_world = get_algorithm("hcp-e-world")
-    algorithm = hcp_e_world(dataclasses.replace(hcp_e_world.preset("smoke"), overlap=True), _world_factory, seed=1)
+    hcp_e = get_algorithm("hcp-e")
+    algorithm = hcp_e(dataclasses.replace(hcp_e.preset("smoke"), overlap=True), _world_factory, seed=1)
     algorithm.train(Budget(episodes=3))
     size, stored = algorithm.buffer.size, algorithm.buffer.data
     assert algorithm.episodes == 3 and size > 0
@@ -381,7 +383,7 @@ def test_hcp_e_world_plays_overlapped_episodes_storing_each_steps_vector():
 def test_a_failure_in_the_episode_process_reaches_the_learner_with_its_traceback(monkeypatch):
     import dataclasses
 
-    hcp_e = get_algorithm("hcp-e")
+    hcp_e = get_algorithm("hcp-e-static")
     algorithm = hcp_e(dataclasses.replace(hcp_e.preset("smoke"), overlap=True), _factory)
 
     def broken(self, robot=None):
@@ -397,7 +399,7 @@ def test_exploration_is_uniform_in_the_warm_up_then_uniform_with_p_else_the_poli
     uniformly random action with p = 0.1, else the policy's output plus N(0, 0.1)."""
     import dataclasses
 
-    ddpg = get_algorithm("hcp-e")
+    ddpg = get_algorithm("hcp-e-static")
     algorithm = ddpg(dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=1), _factory, seed=0)
     assert (algorithm.config.random_action, algorithm.config.action_noise) == (0.1, 0.1)
     algorithm._policy = lambda inputs: np.full(algorithm.action_dim, 0.3, dtype=np.float32)
@@ -419,7 +421,7 @@ def test_exploration_is_uniform_in_the_warm_up_then_uniform_with_p_else_the_poli
 def test_each_episode_after_the_warm_up_is_followed_by_the_configs_gradient_steps(overlap):
     import dataclasses
 
-    ddpg = get_algorithm("hcp-e")
+    ddpg = get_algorithm("hcp-e-static")
     config = dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=2, gradient_steps=7, overlap=overlap)
     algorithm = ddpg(dataclasses.replace(config, learn_during_warmup=False), _factory, seed=0)
     steps_after, gradient_step = [], algorithm._gradient_step
@@ -432,7 +434,7 @@ def test_each_episode_after_the_warm_up_is_followed_by_the_configs_gradient_step
 def test_a_callback_that_returns_true_stops_training_after_that_episode(overlap):
     import dataclasses
 
-    ddpg = get_algorithm("hcp-e")
+    ddpg = get_algorithm("hcp-e-static")
     algorithm = ddpg(dataclasses.replace(ddpg.preset("smoke"), overlap=overlap), _factory, seed=0)
     seen = []
     algorithm.train(Budget(episodes=5), callback=lambda progress: seen.append(progress.episodes) or len(seen) == 2)
@@ -447,7 +449,7 @@ def test_every_stored_transition_has_the_envs_reward_and_is_terminal_exactly_whe
 
     from hcp_bench.envs.goal_env import ACTION_PENALTY, SUCCESS_DISTANCE
 
-    ddpg = get_algorithm("hcp-e")
+    ddpg = get_algorithm("hcp-e-static")
     algorithm = ddpg(dataclasses.replace(ddpg.preset("smoke"), warmup_episodes=1), _factory, seed=0)
     algorithm.train(Budget(episodes=2))
     rows = {name: values[: algorithm.buffer.size] for name, values in algorithm.buffer.data.items()}

@@ -46,7 +46,8 @@ TABLE_4 = {  # reference section 4, PPO
     "torch_threads": 1,
 }
 EMBEDDING = {"embedding_dim": 32}  # v_h dim 32
-DDPG_HER = ("ddpg-her", "hcp-e", "hcp-e-world", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random", "hcp-i")
+DDPG_HER = ("ddpg-her", "hcp-e", "hcp-e-static", "ddpg-her-tool", "hcp-e-dyn", "ddpg-her-dyn", "ddpg-her-random")
+DDPG_HER += ("hcp-i",)
 PPO = ("ppo", "ppo-dyn", "hcp-i-ppo")
 
 CPU_CHANGES = {  # docs/algorithms.md, "DDPG+HER presets" and "PPO presets"

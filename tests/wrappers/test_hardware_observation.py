@@ -12,7 +12,17 @@ def _env(kind, **kwargs):
     return HardwareObservation(gymnasium.make("hcp_bench/Reacher-v0", **kwargs), kind)
 
 
-KINDS = ["kinematic", "kinematic_world", "dynamics", "lengths", "random", "robot_index", "kinematic+dynamics"]
+KINDS = [
+    "kinematic",
+    "kinematic_world",
+    "tool_pose",
+    "dynamics",
+    "lengths",
+    "random",
+    "robot_index",
+    "kinematic+dynamics",
+    "kinematic_world+dynamics",
+]
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -46,6 +56,33 @@ def test_world_variant_follows_the_arm_and_index_names_the_pool_row():
     indexed = _env("robot_index", split="reacher-E", pool="test:E")
     observation, info = indexed.reset(seed=0)
     assert info["robot_id"] == f"E-test-{observation['hardware']:04d}"
+
+
+@pytest.mark.parametrize("task, split", [("Reacher", "reacher-E"), ("PegInsertion", "peg-fixed-H")])
+def test_tool_pose_is_the_achieved_goal_and_the_tool_frame_at_every_step(task, split):
+    """`ddpg-her-tool`'s input: the tool point's world position (the env's achieved goal: the
+    gripper point, or the peg's bottom) and its frame's rotation, at the simulator's current
+    angles, checked against PyBullet's own link state at every step."""
+    import pybullet
+    from scipy.spatial.transform import Rotation
+
+    env = HardwareObservation(gymnasium.make(f"hcp_bench/{task}-v0", split=split), "tool_pose")
+    assert env.observation_space["hardware"].shape == (6,)
+    rng = np.random.default_rng(0)
+    observation, _ = env.reset(seed=3)
+    robot = env.unwrapped.robot
+    for step in range(60):
+        _, _, _, _, world_position, world_orientation = pybullet.getLinkState(
+            robot.body_id, robot.poi_link, computeForwardKinematics=True, physicsClientId=robot.client_id
+        )
+        pose = observation["hardware"]
+        np.testing.assert_allclose(pose[:3], observation["achieved_goal"], atol=1e-9, err_msg=f"step {step}")
+        np.testing.assert_allclose(pose[:3], world_position, atol=1e-5, err_msg=f"step {step}")
+        tool_frame = Rotation.from_euler("XYZ", pose[3:]).as_matrix()
+        bullet_frame = Rotation.from_quat(world_orientation).as_matrix()
+        np.testing.assert_allclose(tool_frame, bullet_frame, atol=1e-5, err_msg=f"step {step}")
+        observation, *_ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+    assert np.abs(observation["hardware"] - env.reset(seed=3)[0]["hardware"]).max() > 1e-2  # it moved
 
 
 def test_combined_kinds_concatenate_their_parts_in_order():

@@ -418,30 +418,42 @@ class DdpgHer(Algorithm):
 
 
 class HcpE(DdpgHer):
-    """HCP-E: DDPG+HER given the robot's kinematic vector (joint frames from Pinocchio)."""
+    """HCP-E as the authors' code computes it, which produced the paper's numbers: DDPG+HER
+    given the robot's kinematic vector at the current configuration, in world axes, every step
+    (`kinematic_world`; CODE `HCP-E/env_base.py`, `get_xpos_xrot`). Its position offsets add up
+    to the tool's position, so it tells the networks where the tool is; `hcp-e-static` and
+    `ddpg-her-tool` are the two controls that separate the description from the pose."""
 
     name = "hcp-e"
-    conditions_on = "the HCP-E kinematic vector (48 numbers: joint frames at q = 0)"
+    conditions_on = "the authors' per-step HCP-E vector (48 numbers: joint frames now, world axes)"
+    hardware = "kinematic_world"
+
+
+class HcpEStatic(DdpgHer):
+    """A control for HCP-E: the kinematic vector at q = 0, once per robot (each offset in the
+    previous joint's frame), which describes the robot and not where its tool is."""
+
+    name = "hcp-e-static"
+    conditions_on = "the HCP-E kinematic vector at q = 0 (48 numbers, once per robot; a control)"
     hardware = "kinematic"
 
 
-class HcpEWorld(DdpgHer):
-    """HCP-E as the authors' code computes it: the vector at the current configuration, in
-    world coordinates, every step (`kinematic_world`; CODE `HCP-E/env_base.py`,
-    `get_xpos_xrot`). Its position offsets add up to the tool's position, so, unlike `hcp-e`'s
-    vector at q = 0, it tells the networks where the tool is (docs/algorithms.md)."""
+class DdpgHerTool(DdpgHer):
+    """A control for HCP-E: DDPG+HER given the tool point's world position and the tool frame's
+    rotation at the simulator's current angles (`tool_pose`, 6 numbers) and no hardware
+    vector, what a practitioner would give a policy. Does HCP-E add anything beyond its pose?"""
 
-    name = "hcp-e-world"
-    conditions_on = "the authors' per-step HCP-E vector (48 numbers: joint frames now, world axes)"
-    hardware = "kinematic_world"
+    name = "ddpg-her-tool"
+    conditions_on = "the tool's pose now (world position and frame rotation, 6 numbers; a control)"
+    hardware = "tool_pose"
 
 
 class HcpEDynamics(DdpgHer):
     """HCP-E with the true dynamics too (SEED Fig. 12's HCP-E+dynamics): 48 + 28 numbers."""
 
     name = "hcp-e-dyn"
-    conditions_on = "the HCP-E kinematic vector and the true dynamics vector (48 + 28 numbers)"
-    hardware = "kinematic+dynamics"
+    conditions_on = "the authors' per-step HCP-E vector and the true dynamics vector (48 + 28 numbers)"
+    hardware = "kinematic_world+dynamics"
 
 
 class DdpgHerDynamics(DdpgHer):

@@ -23,6 +23,8 @@ the last three: a vector per robot of the training pool, and an agent bound to i
         def act(self, observation): ...
         def state_dict(self): ...         # what save() stores and load() restores
         def load_state_dict(self, state): ...
+        replay_keys = ("buffer",)         # state_dict keys a published policy leaves out
+        optimiser_keys = ("optimiser",)   # and those a stage record keeps, a published policy not
 
 An algorithm may keep `episodes` and `steps` (what it has trained so far, across resumes);
 `hcp-bench run` records them where they exist, and otherwise counts the budgets it gave
@@ -150,6 +152,11 @@ class Algorithm(ABC):
     """For an algorithm that learns nothing: True if its agent acts the same on the same robots
     and reset seeds whatever it did before (a fresh agent per `agent(env)`), so that a pool's
     test result can be reused by every split that tests the same robots."""
+    replay_keys: ClassVar[tuple[str, ...]] = ()
+    """The `state_dict` keys that hold experience (a replay buffer): left out of records."""
+    optimiser_keys: ClassVar[tuple[str, ...]] = ()
+    """The `state_dict` keys that hold optimiser state: kept in a stage record (training goes
+    on from it), left out of a published policy (which is for acting and fine-tuning)."""
     Config: ClassVar[type] = NoConfig
     """Its config dataclass. A field added to it in a later version may name, in the class's
     `FIELDS_ADDED` (a dict), the value that keeps a config recorded before the field existed
@@ -199,6 +206,18 @@ class Algorithm(ABC):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         if state:
             raise ValueError(f"{self.name}: unexpected state {sorted(state)}")
+
+    def published_state(self, optimisers: bool = False) -> dict[str, Any]:
+        """`state_dict` without the replay, and without the optimisers unless `optimisers`:
+        what a record publishes (networks and counters, to act and to fine-tune) or, with
+        `optimisers`, what a stage record keeps to go on training with an empty replay."""
+        left_out = set(self.replay_keys) | (set() if optimisers else set(self.optimiser_keys))
+        return {key: value for key, value in self.state_dict().items() if key not in left_out}
+
+    def load_published_state(self, state: dict[str, Any]) -> None:
+        """Loads a `published_state` over this algorithm's own: what it leaves out (the replay,
+        maybe the optimisers) stays as this algorithm has it (empty, fresh)."""
+        self.load_state_dict({**self.state_dict(), **state})
 
     def save(self, path: str | Path) -> Path:
         """Writes a checkpoint (algorithm name, config, state) with `torch.save`, atomically."""

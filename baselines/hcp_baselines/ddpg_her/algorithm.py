@@ -147,6 +147,8 @@ class DdpgHer(Algorithm):
     transition stores its step's vector and the next step's (`kinematic_world`): set from
     `hardware` for each subclass, never by hand."""
     Config = DdpgHerConfig
+    replay_keys = ("buffer",)
+    optimiser_keys = ("actor_optimiser", "critic_optimiser")
     presets = {
         "paper": PAPER,
         "cpu": dataclasses.replace(PAPER, **CPU_CHANGES),
@@ -497,6 +499,7 @@ class HcpI(LearnedVectors, DdpgHer):
     conditions_on = "a learned vector per training robot (HCP-I; new robots need adapt)"
     hardware = None
     Config = HcpIConfig
+    optimiser_keys = (*DdpgHer.optimiser_keys, "embedding_optimiser")
     presets = {
         "paper": HcpIConfig(),
         "cpu": HcpIConfig(**CPU_CHANGES),

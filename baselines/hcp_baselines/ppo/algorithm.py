@@ -78,6 +78,7 @@ class Ppo(Algorithm):
     conditions_on = "nothing about the robot (state only)"
     hardware = None
     Config = PpoConfig
+    optimiser_keys = ("optimiser",)
     presets = {
         "paper": PAPER,
         "cpu": CPU,

@@ -32,8 +32,11 @@ def write_checkpoint(
 
 
 def read_checkpoint(path: str | Path, algorithm: str) -> dict[str, Any]:
-    """The checkpoint at `path`, which must be `algorithm`'s."""
+    """The checkpoint at `path`, which must be `algorithm`'s (written under its name of today or
+    a former one, `hcp_bench.algorithms.renames`)."""
     import torch
+
+    from hcp_bench.algorithms.renames import former_names
 
     path = Path(path)
     if not path.is_file():
@@ -47,7 +50,7 @@ def read_checkpoint(path: str | Path, algorithm: str) -> dict[str, Any]:
     wrong = [key for key, kind in PAYLOAD_TYPES.items() if not isinstance(payload.get(key), kind)]
     if wrong:
         raise ValueError(f"{path} is not an hcp-bench checkpoint: it lacks {wrong} as written")
-    if payload["algorithm"] != algorithm:
+    if payload["algorithm"] not in (algorithm, *former_names(algorithm)):
         raise ValueError(f"{path} is a checkpoint of {payload['algorithm']!r}, not of {algorithm!r}")
     return payload
 

@@ -1,4 +1,5 @@
-"""Algorithm renames, applied to committed boards and to run directories, never by hand.
+"""Algorithm renames (`hcp_bench.algorithms.renames`) applied to committed boards and to run
+directories, never by hand.
 
 A rename changes what a name means, so it is applied once, to what was made before it: a
 board folder lists the renames applied to it in `migrations.json` (and a board row made after
@@ -11,49 +12,10 @@ boards for `leaderboards/archive/`, with the reason.
 from __future__ import annotations
 
 import json
-import re
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
+from hcp_bench.algorithms.renames import RENAMES, Rename, migrated_run_info, renamed_command
 from hcp_bench.files import atomic_path, read_json
-
-
-@dataclass(frozen=True)
-class Rename:
-    """Names given new meanings on `date` (ISO), each old name -> (its runs' hardware, new name)."""
-
-    name: str
-    """The rename's id in a board folder's `migrations.json`."""
-    date: str
-    names: dict[str, tuple[str | None, str]]
-    why: str
-    archive: dict[str, str] = field(default_factory=dict)
-    """Rows that leave the boards: old config sha256 prefix -> the reason."""
-
-
-RENAMES = (
-    Rename(
-        name="2026-12-24 hcp-e is the authors' vector",
-        date="2026-12-24",
-        names={"hcp-e": ("kinematic", "hcp-e-static"), "hcp-e-world": ("kinematic_world", "hcp-e")},
-        why=(
-            "hcp-e is the authors' per-step vector (it produced the paper's numbers); the q = 0 "
-            "form, the old hcp-e, is the control hcp-e-static"
-        ),
-        archive={
-            "02691f30": (
-                "trained with the achieved goal (the tool's position) in the networks' input, which "
-                "no method of today has (achieved_goal_input=true, before 183f3ca): neither hcp-e nor "
-                "hcp-e-static, so it left the boards rather than stand beside either"
-            )
-        },
-    ),
-)
-
-
-def _renamed_command(command: str, old: str, new: str) -> str:
-    return re.sub(rf"--algo {re.escape(old)}(?=\s|$)", f"--algo {new}", command)
 
 
 def migrate_row(row: dict[str, str], renames: tuple[Rename, ...] = RENAMES) -> tuple[dict[str, str], str | None]:
@@ -67,7 +29,7 @@ def migrate_row(row: dict[str, str], renames: tuple[Rename, ...] = RENAMES) -> t
             if row["config_sha256"].startswith(prefix):
                 return row, reason
         _, new = rename.names[row["algorithm"]]
-        row["command"] = _renamed_command(row["command"], row["algorithm"], new)
+        row["command"] = renamed_command(row["command"], row["algorithm"], new)
         row["algorithm"] = new
     return row, None
 
@@ -84,17 +46,6 @@ def migrate_rows(
         else:
             archived.append({**migrated, "reason": reason})
     return kept, archived
-
-
-def migrated_run_info(info: dict[str, Any]) -> dict[str, Any]:
-    """A run directory's `run.json` under today's names (the same dict where nothing applies):
-    an old name is renamed where the run's recorded hardware vector is the old name's."""
-    for rename in RENAMES:
-        name = info.get("algorithm")
-        hardware, new = rename.names.get(name, (None, None))
-        if new is not None and hardware == info.get("hardware"):
-            info = {**info, "algorithm": new, "command": _renamed_command(info.get("command", ""), name, new)}
-    return info
 
 
 def migrate_run_directory(directory: Path) -> bool:
@@ -115,7 +66,7 @@ ARCHIVE = "archive"
 
 def migrate_boards(boards: Path) -> dict[str, tuple[int, int]]:
     """Applies the `RENAMES` that `boards/migrations.json` does not list to every board in
-    `boards`: rows that stay are rewritten in place (in the board's order), rows that leave are
+    `boards`: rows that stay are rewritten in place (in the order `build` writes), rows that leave are
     added to `boards/archive/<task>.csv` with a `reason` column; then lists them as applied.
     Board name -> (rows renamed, rows archived); applying it again changes nothing."""
     import csv

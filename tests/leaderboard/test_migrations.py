@@ -5,15 +5,9 @@ import json
 from pathlib import Path
 
 from hcp_bench.algorithms import get_algorithm
+from hcp_bench.algorithms.renames import RENAMES, former_names, migrated_run_info
 from hcp_bench.leaderboard.build import COLUMNS, read_rows, write_rows
-from hcp_bench.leaderboard.migrations import (
-    APPLIED,
-    RENAMES,
-    migrate_boards,
-    migrate_row,
-    migrate_run_directory,
-    migrated_run_info,
-)
+from hcp_bench.leaderboard.migrations import APPLIED, migrate_boards, migrate_row, migrate_run_directory
 
 BOARDS = Path(__file__).parents[2] / "leaderboards"
 
@@ -63,6 +57,19 @@ def test_a_run_directory_is_renamed_by_the_input_its_run_json_records(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({**today, "algorithm": "hcp-e-world"}))
     assert migrate_run_directory(tmp_path) and not migrate_run_directory(tmp_path)
     assert json.loads((tmp_path / "run.json").read_text())["algorithm"] == "hcp-e"
+
+
+def test_a_checkpoint_written_under_a_former_name_is_its_algorithms_own(tmp_path):
+    import pytest
+
+    from hcp_bench.algorithms.checkpoint import read_checkpoint, write_checkpoint
+
+    assert former_names("hcp-e") == ("hcp-e-world",) and former_names("hcp-e-static") == ("hcp-e",)
+    assert former_names("ddpg-her") == ()
+    path = write_checkpoint(tmp_path / "old.pt", "hcp-e-world", {}, 0, {})
+    assert read_checkpoint(path, "hcp-e")["algorithm"] == "hcp-e-world"
+    with pytest.raises(ValueError, match="is a checkpoint of 'hcp-e-world', not of 'hcp-e-static'"):
+        read_checkpoint(path, "hcp-e-static")
 
 
 def test_a_board_folder_is_migrated_once_and_keeps_what_left_in_its_archive(tmp_path):

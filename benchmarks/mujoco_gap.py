@@ -74,7 +74,7 @@ def _mujoco_step(model, dofs: list[int], q, qd, tau) -> np.ndarray:
 
 def _accelerations(spec, states) -> list[dict[str, np.ndarray]]:
     """Per kept state, each simulator's acceleration."""
-    text = mjcf(spec)
+    text = mjcf(spec, time_step=DT)
     implicit, explicit, stiff = (mujoco.MjModel.from_xml_string(text) for _ in range(3))
     for model in (explicit, stiff):
         model.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER

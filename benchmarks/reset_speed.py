@@ -1,37 +1,48 @@
-"""What loading a new robot at reset costs, against the episode it starts.
+"""What loading a new robot at reset costs, against the episode it starts: xacro against the compiled templates.
 
     python benchmarks/reset_speed.py [--robots 20] [--pool test:E] [--split reacher-E]
 
-Every reset of a training or test env loads a new robot: xacro renders its URDF (twice: with
-the armature rotors for PyBullet, without them for the Pinocchio model that sizes the
-friction motors), PyBullet loads it and the motors are set up. This script times the resets
-of `--robots` robots of a pool three ways in one process: with the disk cache of rendered
-text off, with it cold (rendering and storing), and warm (read back, as a later process or a
-second algorithm on the same pool finds it); and a 200-step zero-action reacher episode on
-the same robots, the reference. The ratios do not depend on the machine.
+Every reset of a training or test env loads a new robot: its URDF is rendered (once; the
+Pinocchio model's text, without the armature rotors, is cut from it), written to a file,
+loaded by PyBullet, and the motors are set up. This script times the resets of `--robots`
+robots of a pool in one process, cold as on a fresh machine (nothing rendered or written
+before: the URDF files go to a new folder), two ways:
+
+- before: xacro renders each robot (`hcp_bench.robots.urdf._run_xacro`);
+- after: the templates compiled once per process (`hcp_bench.robots.xacro_program`), the
+  compiling included (one xacro run for the pool's type and tool, paid by the first reset);
+
+and a 200-step zero-action reacher episode on the same robots, the reference, so that the
+ratios do not depend on the machine. It also says how much of a reset is PyBullet's
+`loadURDF`, which neither way changes (about half of it converts the visual shapes).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import tempfile
 import time
+from contextlib import contextmanager
 
 import numpy as np
 
 from hcp_bench.envs.tasks import UNCHECKED, get_task
 from hcp_bench.robots import urdf
 from hcp_bench.robots.splits import load_split
+from hcp_bench.sim import loading
 
 
-def reset_seconds(env, robots) -> float:
-    """Mean seconds per reset that switches to each of `robots` (the in-memory cache emptied first)."""
+def reset_seconds(env, robots) -> list[float]:
+    """Seconds of each reset that switches to one of `robots`, with nothing rendered or written before."""
     urdf._render.cache_clear()
-    start = time.perf_counter()
-    for j, robot in enumerate(robots):
-        env.reset(seed=j, options={"robot": robot})
-    return (time.perf_counter() - start) / len(robots)
+    urdf._compiled_template.cache_clear()
+    seconds = []
+    with tempfile.TemporaryDirectory() as folder, _temporary_files_in(folder):
+        for j, robot in enumerate(robots):
+            start = time.perf_counter()
+            env.reset(seed=j, options={"robot": robot})
+            seconds.append(time.perf_counter() - start)
+    return seconds
 
 
 def episode_seconds(env, robots) -> float:
@@ -49,6 +60,45 @@ def episode_seconds(env, robots) -> float:
     return total / len(robots)
 
 
+@contextmanager
+def _temporary_files_in(folder: str):
+    saved = tempfile.tempdir
+    tempfile.tempdir = folder  # where `write_urdf` puts the URDF files by default
+    try:
+        yield
+    finally:
+        tempfile.tempdir = saved
+
+
+@contextmanager
+def _rendering_with(render_text):
+    saved = urdf._render_text
+    urdf._render_text = render_text
+    try:
+        yield
+    finally:
+        urdf._render_text = saved
+
+
+@contextmanager
+def _timing_load_urdf(seconds: list[float]):
+    """Adds the seconds of each PyBullet `loadURDF` to `seconds`."""
+    load = loading.pybullet.loadURDF
+
+    def timed(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return load(*args, **kwargs)
+        finally:
+            seconds.append(time.perf_counter() - start)
+
+    loading.pybullet.loadURDF = timed
+    try:
+        yield
+    finally:
+        loading.pybullet.loadURDF = load
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", type=int, default=20)
@@ -57,18 +107,29 @@ def main() -> None:
     args = parser.parse_args()
     robots = [spec.robot_id for spec in load_split(args.split).robots(args.pool)[: args.robots]]
     env = get_task("reacher").make(split=args.split, pool=args.pool, mode="eval", **UNCHECKED)
-    with tempfile.TemporaryDirectory() as cache:
-        os.environ["HCP_BENCH_CACHE"] = "off"
-        off = reset_seconds(env, robots)
-        os.environ["HCP_BENCH_CACHE"] = cache
-        cold = reset_seconds(env, robots)
-        warm = reset_seconds(env, robots)
-        episode = episode_seconds(env, robots)
+    env.reset(seed=0, options={"robot": robots[-1]})  # imports and first-use costs out of the way
+    with _rendering_with(urdf._run_xacro):
+        before = reset_seconds(env, robots)
+    load_urdf: list[float] = []
+    with _rendering_with(urdf._compiled_text), _timing_load_urdf(load_urdf):
+        after = reset_seconds(env, robots)
+    episode = episode_seconds(env, robots)
     env.close()
-    print(f"{len(robots)} robots of {args.split} {args.pool}; a 200-step zero-action episode: {episode:.3f} s")
-    for name, seconds in (("cache off", off), ("cache cold", cold), ("cache warm", warm)):
-        print(f"reset, {name:10s} {seconds:.3f} s = {seconds / episode:5.2f} episodes")
-    print(f"episode + reset, warm against off: {(episode + warm) / (episode + off):.2f}")
+
+    def cell(seconds: float) -> str:
+        return f"{seconds * 1e3:6.1f} ms = {seconds / episode:5.3f} ep"
+
+    print(f"{len(robots)} robots of {args.split} {args.pool}, cold (nothing rendered or written before)")
+    print(f"a 200-step zero-action episode: {episode * 1e3:.1f} ms (ep)")
+    print(f"{'reset':26s}{'before (xacro)':>24s}{'after (compiled)':>24s}")
+    rows = {
+        f"mean of {len(robots)}": (np.mean(before), np.mean(after)),
+        "first (after: compiles)": (before[0], after[0]),
+        f"mean of the other {len(robots) - 1}": (np.mean(before[1:]), np.mean(after[1:])),
+    }
+    for name, (old, new) in rows.items():
+        print(f"{name:26s}{cell(old):>24s}{cell(new):>24s}")
+    print(f"of a reset after, PyBullet's loadURDF: {cell(float(np.mean(load_urdf)))}")
 
 
 if __name__ == "__main__":

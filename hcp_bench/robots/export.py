@@ -8,12 +8,14 @@ per actuated joint to emulate armature in PyBullet. Other tools should not see t
   from the spec. URDF has no armature; the values are named in a comment and stay in the
   spec's JSON. Pinocchio reads the damping and friction (`model.damping`, `model.friction`);
   PyBullet ignores them (`load_robot` is what puts them in effect there).
-- `mjcf(spec, tool)` is the same robot as MJCF, with MuJoCo's own joint `armature`, `damping`
-  and `frictionloss`, a motor per actuated joint (control range = torque limit) and the links
-  kept as bodies (MuJoCo merges fixed-joint links only when it compiles a URDF), so the `poi`
-  body and site exist.
+- `mjcf(spec, tool, time_step=...)` is the same robot as MJCF, with MuJoCo's own joint
+  `armature`, `damping` and `frictionloss`, a motor per actuated joint (control range = torque
+  limit) and the links kept as bodies (MuJoCo merges fixed-joint links only when it compiles a
+  URDF), so the `poi` body and site exist.
 
 Both are built from the rendered URDF, so lengths, masses and inertias are the same numbers.
+The MJCF's time step is the caller's (`hcp_bench.sim.PhysicsSettings().time_step` is
+PyBullet's): this module, like all of `hcp_bench.robots`, knows no simulator.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from __future__ import annotations
 import itertools
 import math
 import xml.etree.ElementTree as ElementTree
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -49,23 +51,29 @@ def portable_urdf(spec: RobotSpec, tool: str = "gripper") -> str:
     return _document(root)
 
 
-def mjcf(spec: RobotSpec, tool: str = "gripper") -> str:
+def mjcf(spec: RobotSpec, tool: str = "gripper", *, time_step: float) -> str:
     """MJCF text of `spec` for MuJoCo, built from `portable_urdf(spec, tool)` by `urdf_to_mjcf`.
 
     Joint `armature`, `damping` and `frictionloss` are the spec's, motors' `ctrlrange` its
-    torque limits. Time step 2 ms, gravity -9.81 m/s^2 along z, integrator `implicitfast`
+    torque limits. Time step `time_step` seconds (PyBullet's is `PhysicsSettings().time_step`,
+    2 ms), gravity -9.81 m/s^2 along z, integrator `implicitfast`
     (damping integrated implicitly, so high damping on a light joint stays stable). MuJoCo's
     `frictionloss` is a soft constraint (default `solreffriction` 0.02 s): a joint it holds
     creeps, and a turning joint may get less than the full friction.
     """
     armature = dict(zip(spec.actuated_joints, spec.armature))
-    return urdf_to_mjcf(portable_urdf(spec, tool), armature, actuated=spec.actuated_joints)
+    return urdf_to_mjcf(portable_urdf(spec, tool), armature, actuated=spec.actuated_joints, time_step=time_step)
 
 
 def urdf_to_mjcf(
-    urdf_text: str, armature: Mapping[str, float] | None = None, actuated: tuple[str, ...] | None = None
+    urdf_text: str,
+    armature: Mapping[str, float] | None = None,
+    actuated: tuple[str, ...] | None = None,
+    *,
+    time_step: float,
 ) -> str:
-    """MJCF text of a URDF made of cylinders, spheres and boxes (meshes are not supported).
+    """MJCF text of a URDF made of cylinders, spheres and boxes (meshes are not supported),
+    simulated at `time_step` seconds a step.
 
     Each link becomes a body, placed by its joint's origin; a fixed joint gives a body without
     a joint, a revolute one a hinge with its range, a continuous one an unlimited hinge, a
@@ -105,9 +113,8 @@ def urdf_to_mjcf(
         )
     )
     ElementTree.SubElement(model, "compiler", angle="radian", inertiafromgeom="false", autolimits="true")
-    from hcp_bench.sim.settings import PhysicsSettings  # here: hcp_bench.sim imports PyBullet
-
-    time_step = PhysicsSettings().time_step  # seconds per MuJoCo step: PyBullet's, from the one settings object
+    if not time_step > 0:
+        raise ValueError(f"time_step: expected seconds > 0, got {time_step!r}")
     ElementTree.SubElement(
         model, "option", timestep=repr(time_step), gravity=f"0 0 {GRAVITY!r}", integrator="implicitfast"
     )
@@ -176,19 +183,16 @@ def urdf_to_mjcf(
     return _document(model)
 
 
-EXPORT_FORMATS: Mapping[str, tuple[str, Callable[[RobotSpec, str], str]]] = {
-    "urdf": (".urdf", portable_urdf),
-    "mjcf": (".xml", mjcf),
-}
-"""Format name -> (file suffix, `function(spec, tool) -> text`), as `hcp-bench robots sample --format`."""
+EXPORT_FORMATS: Mapping[str, str] = {"urdf": ".urdf", "mjcf": ".xml"}
+"""Format name -> file suffix, as `hcp-bench robots sample --format`."""
 
 
-def export_robot(spec: RobotSpec, format: str = "urdf", tool: str = "gripper") -> tuple[str, str]:
-    """(file suffix, text) of `spec` in `format` (`urdf` or `mjcf`)."""
+def export_robot(spec: RobotSpec, format: str = "urdf", tool: str = "gripper", *, time_step: float) -> tuple[str, str]:
+    """(file suffix, text) of `spec` in `format`: `portable_urdf`, or `mjcf` at `time_step`."""
     if format not in EXPORT_FORMATS:
         raise ValueError(f"format: expected one of {list(EXPORT_FORMATS)}, got {format!r}")
-    suffix, render = EXPORT_FORMATS[format]
-    return suffix, render(spec, tool)
+    text = portable_urdf(spec, tool) if format == "urdf" else mjcf(spec, tool, time_step=time_step)
+    return EXPORT_FORMATS[format], text
 
 
 def _add_joint(

@@ -1,19 +1,20 @@
-"""Rendering a `RobotSpec` to URDF text through the xacro templates in `robots_urdf/`."""
+"""Rendering a `RobotSpec` to URDF text through the xacro templates in `robots_urdf/`.
+
+The text is xacro's, byte for byte, but xacro runs once per robot type and tool, with the
+numbers traced (`xacro_program`); each robot after that costs about 0.5 ms.
+"""
 
 from __future__ import annotations
 
 import functools
 import hashlib
-import io
 import os
 import re
 import tempfile
-from contextlib import redirect_stderr
 from pathlib import Path
 
-from hcp_bench.disk_cache import cached_text
-from hcp_bench.files import atomic_path
 from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.robots.xacro_program import TemplateRenderer, xacro_text
 
 TOOLS = ("gripper", "peg")
 ARMATURE_GEAR_RATIO = 200
@@ -62,7 +63,7 @@ def render_urdf(spec: RobotSpec, tool: str = "gripper", armature: bool = True) -
     the text (PyBullet ignores URDF `<dynamics>`): `load_robot` applies them.
     `armature=False` renders the robot without rotors, for Pinocchio (set `model.armature`):
     the text xacro gives with every armature 0, cut out of the rendered robot instead of
-    rendered again (loading a new robot needs both, and xacro is most of a load).
+    rendered again (loading a new robot needs both).
     """
     text = _render(spec.type.template, tuple(sorted(template_arguments(spec, tool).items())))
     return text if armature else without_rotors(text)
@@ -83,60 +84,61 @@ def without_rotors(text: str) -> str:
     return _ROTOR_ELEMENTS.sub("", text)
 
 
-RENDER_FORMAT = 2
-"""Part of the cache key: 2 since the header names the template from the package, not by its
-absolute path (cached text of format 1 named the checkout that rendered it)."""
-
-
 @functools.lru_cache(maxsize=256)
 def _render(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
-    """The rendered text, from the disk cache when these templates rendered it before.
-
-    xacro takes about 0.15 s a robot, as long as a 200-step reacher episode's physics.
-    """
-    key = repr((templates_version(), RENDER_FORMAT, template, arguments))
-    return cached_text("urdf", key, lambda: _run_xacro(template, arguments))
+    """The rendered text (kept for the last robots: a load reads it three times)."""
+    return _render_text(template, arguments)
 
 
-def _run_xacro(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
-    import xacro
-
-    path = templates_dir() / template
-    # xacro warns on stderr about nothing we control; keep the user's terminal clean.
-    with redirect_stderr(io.StringIO()):
-        document = xacro.process_file(str(path), mappings=dict(arguments))
-    # xacro's header names the template's absolute path: name it from the package instead, so
-    # that a robot renders to the same text (and file name) in every checkout and machine, and a
-    # cache filled from one checkout holds what another would render
-    return document.toprettyxml(indent="  ").replace(str(path), f"{path.parent.name}/{template}")
+def _compiled_text(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
+    """xacro's text from the template compiled once per process (`xacro_program`): about
+    0.5 ms a robot, a hundredth of xacro's, after one xacro run per type and tool."""
+    return _compiled_template(template).render(dict(arguments))
 
 
 @functools.cache
-def templates_version() -> str:
-    """A digest of every template file and of xacro's version: what rendered text depends on."""
-    from importlib.metadata import version
+def _compiled_template(template: str) -> TemplateRenderer:
+    return TemplateRenderer(templates_dir() / template, text_arguments=frozenset({"name"}))
 
-    digest = hashlib.sha256(version("xacro").encode())
-    for path in sorted(templates_dir().glob("*.xacro")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes())
-    return digest.hexdigest()
+
+def _run_xacro(template: str, arguments: tuple[tuple[str, str], ...]) -> str:
+    """xacro's text from xacro itself, about 45 ms a robot: what the compiled templates are held to."""
+    return xacro_text(templates_dir() / template, dict(arguments))
+
+
+_render_text = _compiled_text
+"""How `_render` gets text: `_compiled_text` (`benchmarks/reset_speed.py` sets `_run_xacro` for comparison)."""
 
 
 def write_urdf(spec: RobotSpec, tool: str = "gripper", directory: str | os.PathLike | None = None) -> Path:
     """Writes the rendered URDF to a file named by the robot and a hash of its content.
 
     PyBullet loads a path only once per client, so a file name that changes with the content
-    is what keeps two different robots from sharing one body. The write is atomic, so
-    concurrent workers may share `directory` (default: a folder in the system temp dir).
+    is what keeps two different robots from sharing one body. The file is written under a
+    temporary name and renamed, so concurrent workers may share `directory` (default: a folder
+    in the system temp dir). It is not flushed to the disk, which would cost ten times the
+    rendering: a file that a crash left incomplete differs from the text, which is compared
+    with the file at each call, and is written again.
     """
-    text = render_urdf(spec, tool)
-    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    data = render_urdf(spec, tool).encode()
+    digest = hashlib.sha256(data).hexdigest()[:16]
     folder = Path(directory) if directory is not None else Path(tempfile.gettempdir()) / "hcp_bench_urdf"
-    folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{_safe(spec.robot_id)}-{tool}-{digest}.urdf"
-    if not path.exists():
-        with atomic_path(path) as temporary:
-            temporary.write_text(text)
+    try:
+        if path.read_bytes() == data:
+            return path
+    except OSError:
+        pass
+    folder.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb") as file:
+            file.write(data)
+        os.chmod(temporary, 0o644)  # mkstemp makes it private: others sharing the folder read it too
+        os.replace(temporary, path)
+    finally:
+        if os.path.exists(temporary):
+            os.remove(temporary)
     return path
 
 

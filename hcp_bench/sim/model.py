@@ -8,18 +8,34 @@ in chain order (plus, for the hopper, the planar `rootx`, `rootz`, `rooty` befor
 
 from __future__ import annotations
 
+import json
+from collections import OrderedDict
+
 import numpy as np
 import pinocchio
 
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.urdf import render_urdf
 
+MODELS_KEPT = 8
+"""Models kept per process, by spec and tool: a reset builds its robot's model twice otherwise
+(the loader's link inertias and the env's inverse kinematics)."""
+_models: OrderedDict[tuple[str, str], pinocchio.Model] = OrderedDict()
+
 
 def pinocchio_model(spec: RobotSpec, tool: str = "gripper") -> pinocchio.Model:
-    model = pinocchio.buildModelFromXML(render_urdf(spec, tool, armature=False))
-    armature = np.zeros(model.nv)
-    armature[actuated_indices(model, spec)] = spec.armature
-    model.armature = armature
+    """The robot's model (shared: the last `MODELS_KEPT` are kept; do not change it)."""
+    key = (json.dumps(spec.to_dict(), sort_keys=True), tool)
+    model = _models.get(key)
+    if model is None:
+        model = pinocchio.buildModelFromXML(render_urdf(spec, tool, armature=False))
+        armature = np.zeros(model.nv)
+        armature[actuated_indices(model, spec)] = spec.armature
+        model.armature = armature
+        _models[key] = model
+    _models.move_to_end(key)
+    while len(_models) > MODELS_KEPT:
+        _models.popitem(last=False)
     return model
 
 

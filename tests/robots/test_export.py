@@ -9,9 +9,10 @@ import pytest
 
 from hcp_bench.robots import sample_robots
 from hcp_bench.robots.export import export_robot, mjcf, portable_urdf, urdf_to_mjcf
-from hcp_bench.sim import pinocchio_model
+from hcp_bench.sim import PhysicsSettings, pinocchio_model
 from hcp_bench.sim.model import mass_matrix
 
+TIME_STEP = PhysicsSettings().time_step
 TYPES = ("A", "E", "I", "J", "fetch_like", "hopper")
 ROOT_JOINTS = {"manipulator": (), "hopper": ("rootx", "rootz", "rooty")}
 
@@ -94,7 +95,7 @@ def test_portable_urdf_has_the_kinematics_of_hcp_bench_model(spec, tool):
 
 def _mujoco_model(spec, tool):
     mujoco = pytest.importorskip("mujoco")
-    return mujoco, mujoco.MjModel.from_xml_string(mjcf(spec, tool))
+    return mujoco, mujoco.MjModel.from_xml_string(mjcf(spec, tool, time_step=TIME_STEP))
 
 
 def _mujoco_data(mujoco, model, q: dict[str, float], qd: dict[str, float] | None = None):
@@ -124,7 +125,7 @@ def test_mjcf_has_the_spec_joints_dynamics_motors_and_masses(spec, tool):
     urdf_mass = sum(float(mass.get("value")) for mass in urdf.iter("mass"))
     assert model.body_mass.sum() == pytest.approx(urdf_mass, rel=1e-12)
     assert model.site("poi").bodyid[0] == model.body("poi").id
-    assert model.opt.timestep == 0.002
+    assert model.opt.timestep == TIME_STEP == 0.002
     np.testing.assert_array_equal(model.opt.gravity, [0, 0, -9.81])
 
 
@@ -168,16 +169,44 @@ def test_mjcf_mass_matrix_and_bias_forces_match_pinocchio(spec, tool):
 def test_a_massless_link_between_moving_joints_passes_its_joint_on():
     """MuJoCo refuses a moving body without mass: the hopper's sliders become torso joints, as in Gym."""
     spec = sample_robots("hopper", 1, seed=0)[0]
-    body = ElementTree.fromstring(mjcf(spec)).find("worldbody/body")
+    body = ElementTree.fromstring(mjcf(spec, time_step=TIME_STEP)).find("worldbody/body")
     assert body.get("name") == "torso"
     assert [joint.get("name") for joint in body.findall("joint")] == list(ROOT_JOINTS["hopper"])
 
 
 def test_export_formats_and_errors():
     spec = sample_robots("E", 1, seed=0)[0]
-    assert export_robot(spec, "urdf") == (".urdf", portable_urdf(spec))
-    assert export_robot(spec, "mjcf", tool="peg") == (".xml", mjcf(spec, "peg"))
+    assert export_robot(spec, "urdf", time_step=TIME_STEP) == (".urdf", portable_urdf(spec))
+    peg = mjcf(spec, "peg", time_step=TIME_STEP)
+    assert export_robot(spec, "mjcf", tool="peg", time_step=TIME_STEP) == (".xml", peg)
     with pytest.raises(ValueError, match="format: expected one of \\['urdf', 'mjcf'\\], got 'sdf'"):
-        export_robot(spec, "sdf")
+        export_robot(spec, "sdf", time_step=TIME_STEP)
     with pytest.raises(ValueError, match="armature: no joints named \\['j9'\\]"):
-        urdf_to_mjcf(portable_urdf(spec), {"j9": 1.0})
+        urdf_to_mjcf(portable_urdf(spec), {"j9": 1.0}, time_step=TIME_STEP)
+    with pytest.raises(ValueError, match="time_step: expected seconds > 0, got 0"):
+        mjcf(spec, time_step=0)
+
+
+def test_the_mjcf_steps_at_the_time_step_it_is_given():
+    """The caller's physics settings set it (robots/ knows no simulator): another step, another option."""
+    spec = sample_robots("E", 1, seed=0)[0]
+    option = ElementTree.fromstring(mjcf(spec, time_step=0.001)).find("option")
+    assert option.get("timestep") == "0.001" and option.get("integrator") == "implicitfast"
+
+
+def test_the_robots_package_imports_no_simulator():
+    """`hcp_bench.robots` (export included) stands on nothing of ours: no PyBullet, Pinocchio or sim."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, hcp_bench.robots, hcp_bench.robots.export, hcp_bench.robots.urdf\n"
+        "loaded = [m for m in ('pybullet', 'pinocchio', 'hcp_bench.sim', 'hcp_bench.encoding') if m in sys.modules]\n"
+        "from hcp_bench.robots import sample_robots\n"
+        "from hcp_bench.robots.export import mjcf\n"
+        "mjcf(sample_robots('E', 1, seed=0)[0], time_step=0.002)\n"
+        "loaded += [m for m in ('pybullet', 'pinocchio', 'hcp_bench.sim') if m in sys.modules]\n"
+        "print(sorted(set(loaded)))"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert result.stdout.strip() == "[]"

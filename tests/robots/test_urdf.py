@@ -5,7 +5,7 @@ import pytest
 
 from hcp_bench.robots import ROBOT_TYPES, render_urdf, sample_robots, write_urdf
 from hcp_bench.robots.types import MANIPULATOR_JOINTS
-from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO
+from hcp_bench.robots.urdf import ARMATURE_GEAR_RATIO, TOOLS
 from tests.conftest import nominal_spec
 
 
@@ -117,39 +117,47 @@ def test_unknown_tool():
         render_urdf(nominal_spec("I"), "hammer")
 
 
-def test_a_rendered_robot_is_read_back_from_the_disk_cache_without_xacro(tmp_path, monkeypatch):
-    from hcp_bench.robots import urdf
+def _every_kind(count=3, seed=23):
+    """`count` robots of every type (A-I, J, fetch_like, hopper) with each tool."""
+    for name in ROBOT_TYPES:
+        for spec in sample_robots(name, count, seed=seed):
+            for tool in TOOLS if spec.family == "manipulator" else ("gripper",):
+                yield spec, tool
 
-    monkeypatch.setenv("HCP_BENCH_CACHE", str(tmp_path))
-    spec = sample_robots("C", 1, seed=5)[0]
-    urdf._render.cache_clear()
-    text = render_urdf(spec, "peg")
-    urdf._render.cache_clear()  # as a new process would start
+
+@pytest.mark.parametrize("spec,tool", list(_every_kind()), ids=lambda v: getattr(v, "robot_id", v))
+def test_the_compiled_templates_write_xacros_text_byte_for_byte(spec, tool):
+    """`render_urdf` replays the templates compiled once per type and tool (`xacro_program`):
+    its text, and the Pinocchio variant cut from it, must be xacro's own for every robot."""
+    from hcp_bench.robots.urdf import _compiled_text, _run_xacro, template_arguments
+
+    template = spec.type.template
+    with_rotors = tuple(sorted(template_arguments(spec, tool).items()))
+    without_rotors = tuple(sorted(template_arguments(spec, tool, armature=False).items()))
+    assert render_urdf(spec, tool) == _run_xacro(template, with_rotors)  # PyBullet's
+    assert render_urdf(spec, tool, armature=False) == _run_xacro(template, without_rotors)  # Pinocchio's, cut
+    assert _compiled_text(template, without_rotors) == _run_xacro(template, without_rotors)  # armature 0, compiled
+
+
+def test_a_urdf_file_left_incomplete_is_written_again(tmp_path):
+    """`write_urdf` does not flush its files to the disk: it compares one already there instead."""
+    spec = sample_robots("E", 1, seed=1)[0]
+    path = write_urdf(spec, "gripper", tmp_path)
+    path.write_text(render_urdf(spec)[:100])  # as a crash could leave it
+    assert write_urdf(spec, "gripper", tmp_path) == path and path.read_text() == render_urdf(spec)
+    assert [p.name for p in tmp_path.iterdir()] == [path.name]  # no temporary file left
+
+
+def test_a_compiled_template_renders_further_robots_without_xacro(monkeypatch):
+    from hcp_bench.robots import urdf, xacro_program
+
+    first, *others = sample_robots("C", 4, seed=5)
+    render_urdf(first, "peg")  # compiles C with the peg, if no test did yet
 
     def no_xacro(*args):
-        raise AssertionError("xacro ran for a cached robot")
+        raise AssertionError("xacro ran for a compiled template")
 
-    monkeypatch.setattr(urdf, "_run_xacro", no_xacro)
-    assert render_urdf(spec, "peg") == text
-    urdf._render.cache_clear()
-    monkeypatch.setattr(urdf, "templates_version", lambda: "edited templates")
-    with pytest.raises(AssertionError, match="xacro ran"):
-        render_urdf(spec, "peg")  # a changed template is a new key: rendered again
-
-
-def test_the_template_version_changes_with_any_template(tmp_path, monkeypatch):
-    import shutil
-
-    from hcp_bench.robots import urdf
-
-    copy = tmp_path / "templates"
-    shutil.copytree(urdf.templates_dir(), copy)
-    monkeypatch.setattr(urdf, "templates_dir", lambda: copy)
-    urdf.templates_version.cache_clear()
-    before = urdf.templates_version()
-    (copy / "parts.xacro").write_text((copy / "parts.xacro").read_text() + "\n<!-- edited -->\n")
-    urdf.templates_version.cache_clear()
-    try:
-        assert urdf.templates_version() != before
-    finally:
-        urdf.templates_version.cache_clear()
+    monkeypatch.setattr(xacro_program, "xacro_text", no_xacro)
+    monkeypatch.setattr(urdf, "_render", urdf._render.__wrapped__)  # no in-memory copies either
+    for spec in others:
+        assert '<robot name="' + spec.robot_id + '">' in render_urdf(spec, "peg")

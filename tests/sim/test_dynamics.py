@@ -296,3 +296,24 @@ def test_damping_of_50_never_diverges_wherever_its_motor_sits(client, joint, on_
     assert np.all(np.isfinite(speeds))
     assert np.abs(speeds).max() < 5.0  # the momentum spreads over the arm; nothing grows
     assert abs(speeds[-1, joint]) < 0.05 * np.abs(speeds[-1]).max() + 1e-3  # the damped joint stopped
+
+
+def test_a_robot_loaded_without_visual_shapes_moves_exactly_as_with_them():
+    """`load_robot(visual=False)`, what an env that never renders loads (PyBullet skips the
+    URDF's visual shapes): the same motion to the bit under the robot's own stepping."""
+    import pybullet
+
+    from hcp_bench.sim import connect, load_robot
+    from tests.conftest import nominal_spec
+
+    spec = nominal_spec("E")
+    states = []
+    for visual in (True, False):
+        client = connect()
+        robot = load_robot(spec, client, visual=visual)
+        robot.reset_joint_state(np.full(spec.dof, 0.3))
+        for _ in range(20):
+            robot.step(np.full(spec.dof, 2.0), substeps=10)
+        states.append(np.concatenate(robot.joint_state()))
+        pybullet.disconnect(client)
+    np.testing.assert_array_equal(*states)

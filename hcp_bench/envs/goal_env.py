@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from hcp_bench.definition import ACTION_PENALTY, OBSERVATION_NOISE, SUCCESS_DISTANCE
 from hcp_bench.envs.base import RENDER_HEIGHT, RENDER_WIDTH, RobotEnv
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import MAX_JOINTS
@@ -24,9 +25,6 @@ from hcp_bench.sim.render import add_marker, move_body
 from hcp_bench.sim.robot_model import RobotModel
 from hcp_bench.sim.settings import PhysicsSettings
 
-SUCCESS_DISTANCE = 0.02
-ACTION_PENALTY = 0.1
-OBSERVATION_NOISE = 0.02
 MODES = ("train", "eval")
 POSITION_BOUND = 5.0  # rad: the widest joint range (+-4.71) plus noise
 VELOCITY_BOUND = 101.0  # rad/s: PyBullet's joint speed cap (100) plus noise

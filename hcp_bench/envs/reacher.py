@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from hcp_bench.definition import GOAL_BOX, START_BOX
 from hcp_bench.envs.goal_env import GoalEnv
 from hcp_bench.sim.render import Camera
 from hcp_bench.sim.robot_model import RobotModel
 
-START_BOX = (np.array([0.3, -0.2, 0.5]), np.array([0.6, 0.2, 0.7]))
-GOAL_BOX = (np.array([0.3, -0.3, -0.1]), np.array([0.6, 0.3, 0.3]))
 START_DRAWS = 20
 
 

@@ -31,3 +31,11 @@ def nominal_spec(kind: str = "I", **changes) -> RobotSpec:
     if kind not in ("J", "fetch_like", "hopper"):
         assert dict(spec.link_lengths) == pytest.approx(MANIPULATOR_NOMINAL_LENGTHS)
     return dataclasses.replace(spec, **changes)
+
+
+def pytest_collection_modifyitems(config, items):
+    """A `slow` test runs for hours (training to a threshold): the suite's time limit
+    (`timeout` in setup.cfg, for CI) is lifted for it unless it sets its own."""
+    for item in items:
+        if item.get_closest_marker("slow") is not None and item.get_closest_marker("timeout") is None:
+            item.add_marker(pytest.mark.timeout(0))

@@ -30,7 +30,9 @@ class Task:
 
     def make(self, **kwargs) -> gymnasium.Env:
         """`gymnasium.make(env_id, **task kwargs, **kwargs)` (split, pool, robot, mode, ...)."""
-        import hcp_bench  # noqa: F401  (registers the ids)
+        from hcp_bench.envs.registration import register_envs
+
+        register_envs()  # the ids (`import hcp_bench` registers them too)
 
         return gymnasium.make(self.env_id, **{**self.kwargs, **kwargs})
 

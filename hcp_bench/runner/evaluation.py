@@ -20,13 +20,15 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hcp_bench.algorithms import Algorithm
 from hcp_bench.envs.tasks import UNCHECKED, get_task
-from hcp_bench.robots.splits import load_split
+from hcp_bench.robots.spec import RobotSpec
+from hcp_bench.robots.splits import Split, load_split
 
 HOPPER_TEST_STEPS = 2048
 """Steps of a test episode on the hopper (SEED B.2); training episodes stop at 1000."""
@@ -109,14 +111,17 @@ def _check_counts(trials: int, robots: int) -> None:
         raise ValueError(f"trials and robots must be at least 1, got {trials} and {robots}")
 
 
-def trial_robots(split: str, pool: str, trials: int, robots: int) -> list[tuple[str, ...]]:
+def trial_robots(split: Split | str, pool: str, trials: int, robots: int) -> list[tuple[str, ...]]:
     """The robot ids of each trial: consecutive blocks of the pool's frozen order (round again
     where the pool holds fewer than trials x robots; a ValueError where one trial would hold a
-    robot twice)."""
+    robot twice). `split`: the split, or its name."""
     _check_counts(trials, robots)
-    ids = [spec.robot_id for spec in load_split(split).robots(pool)]
+    split = load_split(split) if isinstance(split, str) else split
+    ids = [spec.robot_id for spec in split.robots(pool)]
     if robots > len(ids):
-        raise ValueError(f"pool {pool} of split {split} holds {len(ids)} robots: a trial of {robots} would repeat some")
+        raise ValueError(
+            f"pool {pool} of split {split.name} holds {len(ids)} robots: a trial of {robots} would repeat some"
+        )
     return [tuple(ids[(k * robots + j) % len(ids)] for j in range(robots)) for k in range(trials)]
 
 
@@ -150,8 +155,13 @@ def untrained_algorithm(name: str, split: str, task: str, seed: int = 0) -> Algo
 
 
 def pools_to_test(split: str) -> tuple[str, ...]:
+    """The test pools of the split named `split` (`split_test_pools`)."""
+    return split_test_pools(load_split(split))
+
+
+def split_test_pools(split: Split) -> tuple[str, ...]:
     """The split's test pools (the held-out type first, then each training type's unseen robots)."""
-    return tuple(pool for pool in load_split(split).pools if pool.startswith("test"))
+    return tuple(pool for pool in split.pools if pool.startswith("test"))
 
 
 def check_evaluation(split: str, pool: str, trials: int, robots: int, hopper_steps: int = HOPPER_TEST_STEPS) -> None:
@@ -183,14 +193,50 @@ def evaluate_pool(
     check_evaluation(split, pool, trials, robots, hopper_steps)
     blocks = trial_robots(split, pool, trials, robots)
     env = evaluation_env(type(algorithm), split, pool, task, hopper_steps)
+    return _evaluate(algorithm, env, blocks, split, pool, task, seed, robots, progress)
+
+
+def evaluate_robots(
+    algorithm: Algorithm,
+    specs: list[RobotSpec],
+    task: str,
+    *,
+    trials: int = 10,
+    robots: int | None = None,
+    seed: int = 0,
+    hopper_steps: int = HOPPER_TEST_STEPS,
+    name: str = "robots",
+    progress: Callable[[int, int], None] | None = None,
+) -> PoolResult:
+    """The protocol on robots from outside the bank (`specs`, e.g. a user's `robots sample`
+    folder): `trials` trials of `robots` of them each (default: all of them), in their order,
+    wrapping round; the result's split is `name`'s pool. The same reset seeds as `evaluate_pool`."""
+    robots = len(specs) if robots is None else robots
+    _check_counts(trials, robots)
+    if not specs or robots > len(specs):
+        raise ValueError(f"{name} holds {len(specs)} robots: a trial of {robots} would repeat some")
+    blocks = [tuple(specs[(k * robots + j) % len(specs)] for j in range(robots)) for k in range(trials)]
+    definition = get_task(task)
+    extra = {"max_episode_steps": hopper_steps} if definition.family == "hopper" else {"mode": "eval"}
+    env = definition.make(robot=specs[0], **extra, **UNCHECKED)
+    if type(algorithm).hardware is not None:
+        from hcp_bench.wrappers import HardwareObservation
+
+        env = HardwareObservation(env, type(algorithm).hardware)
+    return _evaluate(algorithm, env, blocks, "robots", name, task, seed, robots, progress)
+
+
+def _evaluate(algorithm, env, blocks, split: str, pool: str, task: str, seed: int, robots: int, progress) -> PoolResult:
+    """Episode j of trial k on robot `blocks[k][j]` (an id of the env's bank, or a spec), from
+    reset seed `seed + k * robots + j`; the env is closed at the end."""
     hopper = get_task(task).family == "hopper"
     agent = algorithm.agent(env)
-    results, done = [], 0
+    results, done, total_episodes = [], 0, sum(len(block) for block in blocks)
     try:
         for k, block in enumerate(blocks):
             scores, distances, lengths = [], [], []
-            for j, robot_id in enumerate(block):
-                observation, info = env.reset(seed=seed + k * robots + j, options={"robot": robot_id})
+            for j, robot in enumerate(block):
+                observation, info = env.reset(seed=seed + k * robots + j, options={"robot": robot})
                 start, total, steps, finished = info.get("x_position", 0.0), 0.0, 0, False
                 while not finished:
                     observation, reward, terminated, truncated, info = env.step(agent.act(observation))
@@ -200,11 +246,31 @@ def evaluate_pool(
                 lengths.append(steps)
                 done += 1
                 if progress is not None:
-                    progress(done, trials * robots)
+                    progress(done, total_episodes)
             mean_distance, mean_length = float(np.mean(distances)), float(np.mean(lengths))
+            ids = tuple(r if isinstance(r, str) else r.robot_id for r in block)
             results.append(
-                TrialResult(block, float(np.mean(scores)), mean_distance, mean_length, tuple(distances), tuple(lengths))
+                TrialResult(ids, float(np.mean(scores)), mean_distance, mean_length, tuple(distances), tuple(lengths))
             )
     finally:
         env.close()
     return PoolResult(split, pool, task, "return" if hopper else "success", seed, tuple(results))
+
+
+def read_robot_specs(folder: str | Path) -> list[RobotSpec]:
+    """The robots of a folder of spec JSONs (as `hcp-bench robots sample` writes them), in name
+    order; a ValueError naming a file that is not one."""
+    import json
+
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"no folder of robot specs at {folder}")
+    specs = []
+    for path in sorted(folder.glob("*.json")):
+        try:
+            specs.append(RobotSpec.from_dict(json.loads(path.read_text())))
+        except (ValueError, TypeError, KeyError) as error:
+            raise ValueError(f"{path} is not a robot spec ({type(error).__name__}: {error})") from error
+    if not specs:
+        raise ValueError(f"{folder} holds no robot spec (*.json, as `hcp-bench robots sample` writes them)")
+    return specs

@@ -34,25 +34,25 @@ from typing import Any
 from hcp_bench.algorithms import Algorithm, construct, get_algorithm
 from hcp_bench.algorithms.protocol import recorded_config
 from hcp_bench.files import read_json
+from hcp_bench.runner.checkpoints import counted, recorded_count, save_checkpoint, train_chunk
 from hcp_bench.runner.evaluation import check_evaluation, evaluate_pool
 from hcp_bench.runner.invocation import recorded_command
-from hcp_bench.runner.train import (
+from hcp_bench.runner.plan import (
     VALIDATION_HOPPER_STEPS,
     CannotRun,
+    resolve_device,
+    test_pools_named,
+    training_env_factory,
+)
+from hcp_bench.runner.rundir import (
+    FINETUNE,
     check_same_robots,
-    counted,
     file_sha256,
     git_commit,
     info_of,
     pool_file_name,
     read_progress,
-    recorded_count,
-    resolve_device,
-    save_checkpoint,
-    test_pools_named,
     tested_checkpoint,
-    train_chunk,
-    training_env_factory,
     write_json,
     write_progress,
 )
@@ -89,7 +89,7 @@ class FinetuneRequest:
 
 def finetune_directory(run: str | Path, pool: str) -> Path:
     """Where the fine-tuning of `run` on `pool` lives: `RUN/finetune/POOL/`."""
-    return Path(run) / "finetune" / pool_file_name(pool)
+    return Path(run) / FINETUNE / pool_file_name(pool)
 
 
 def finetune(request: FinetuneRequest, report: Callable[[str], None] = print) -> Path:

@@ -27,8 +27,11 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from hcp_bench.runner.sweep import RunLog, exit_with_parent, stop_pool
-from hcp_bench.runner.train import RunRequest, counts_of
+from hcp_bench.runner.checkpoints import counts_of
+from hcp_bench.runner.final_test import tested
+from hcp_bench.runner.plan import RunRequest
+from hcp_bench.runner.processes import exit_with_parent, stop_pool
+from hcp_bench.runner.rundir import RunLog, load_run
 
 _policy = None
 """In a worker: the policy it tests, built when it started."""
@@ -92,8 +95,6 @@ def final_test_in_workers(
 
 
 def _final_test_of(directory: Path, request: RunRequest, task: str, report, policy, pool: str) -> None:
-    from hcp_bench.runner.train import tested
-
     tested(policy, request, task, pool, None, report=report, directory=directory)  # a line a minute
 
 
@@ -142,6 +143,4 @@ def episode_line(pool: str, done: int, total: int) -> None:
 
 def tested_policy_of(directory: str | Path, device: str = "auto"):
     """The policy a run's final test tests."""
-    from hcp_bench.runner.train import load_run
-
     return load_run(directory, device=device, tested=True)[0]

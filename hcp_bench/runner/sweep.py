@@ -27,7 +27,9 @@ from typing import Any
 
 from hcp_bench.algorithms import Budget
 from hcp_bench.runner.invocation import recorded_command, recording
-from hcp_bench.runner.train import RunRequest
+from hcp_bench.runner.plan import PROTOCOLS, RunRequest, plan_run
+from hcp_bench.runner.processes import exit_with_parent, stop_pool
+from hcp_bench.runner.rundir import RunLog, info_of, request_of
 
 BACKENDS = ("local", "ray")
 
@@ -76,8 +78,6 @@ def sweep_requests(
     scored as each run trains (`held-out`: each split's own held-out pool); `test_policy`
     (None: the preset's) is what each run's final test tests; `overrides` are every run's `--set`;
     each run tests its final test's pools in `test_workers` processes (`pool_workers`)."""
-    from hcp_bench.runner.train import PROTOCOLS, plan_run
-
     for kind, names in (("algorithm", algorithms), ("split", splits)):
         repeated = sorted({name for name in names if list(names).count(name) > 1})
         if repeated:  # two workers would share one run directory
@@ -114,11 +114,9 @@ def check_existing_run(request: RunRequest) -> None:
     the run asked for."""
     import dataclasses
 
-    from hcp_bench.runner.train import _request_of, info_of
-
     if not (request.directory / "run.json").is_file():
         return
-    held = _request_of(info_of(request.directory), request.directory)  # as a resume reads it
+    held = request_of(info_of(request.directory), request.directory)  # as a resume reads it
     differ = [f"preset {held.preset} there, {request.preset} asked"] if held.preset != request.preset else []
     if held.overrides != request.overrides:
         differ.append(f"overrides {list(held.overrides)} there, {list(request.overrides)} asked")
@@ -132,7 +130,9 @@ def check_existing_run(request: RunRequest) -> None:
 
 def run_or_resume(request: RunRequest, retries: int = 1) -> dict[str, Any]:
     """Runs, resumes or skips `request`'s run; retried from its checkpoint on failure."""
-    from hcp_bench.runner.train import CannotRun, RunBusy, resume, run_training
+    from hcp_bench.runner.plan import CannotRun
+    from hcp_bench.runner.rundir import RunBusy
+    from hcp_bench.runner.train import resume, run_training  # looked up here: a test replaces them
 
     directory = request.directory
     log = RunLog(directory / "sweep.log")
@@ -159,18 +159,6 @@ def failed_outcome(request: RunRequest, error: str) -> dict[str, Any]:
     """The outcome of a run that failed after its retries, on any backend (with `retry: False`
     where no try could succeed: the algorithm refuses the task)."""
     return {"directory": str(request.directory), "status": "failed", "error": error}
-
-
-class RunLog:
-    """Appends report lines to a run's sweep log (the runs of a sweep print nothing)."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def __call__(self, line: str) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with self.path.open("a") as stream:
-            stream.write(line + "\n")
 
 
 def sweep(
@@ -345,17 +333,6 @@ def _local_pool(requests, indices, outcomes, breaks, workers, retries, report, d
     return sorted(again)
 
 
-def stop_pool(pool) -> None:
-    """Cancels the runs not yet begun and ends the workers running the others: the pool's own
-    shutdown would hand a worker, which took Ctrl-C as its run's error, the next run."""
-    processes = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
-        process.terminate()
-    for process in processes:
-        process.join(timeout=10)
-
-
 _started_runs = None
 """In a worker of the local pool: the queue it reports each run it begins to."""
 
@@ -372,22 +349,10 @@ def _worker_run(index: int, request: RunRequest, retries: int, command: str) -> 
         return run_or_resume(request, retries)
 
 
-def exit_with_parent(parent: int, period: float = 1.0) -> None:
-    """Ends this worker within `period` seconds of the sweep that started it ending.
-
-    A sweep killed by a signal (not interrupted from the terminal, which reaches the whole
-    process group) leaves its spawned workers running and writing to the run directories;
-    a killed run resumes from its checkpoint instead.
-    """
-    import threading
-    import time
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(period)
-        os._exit(1)
-
-    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+RAY_WAIT_SECONDS = 1.0
+"""How long the driver waits in one `ray.wait`: a KeyboardInterrupt (Ctrl-C, or
+`_thread.interrupt_main`) reaches Python only when the call returns, so an unbounded wait on
+runs of hours would hold it, and the runs, until one finished."""
 
 
 def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[dict[str, Any]]:
@@ -408,7 +373,10 @@ def _run_on_ray(requests, *, workers, address, retries, report, done) -> list[di
             pending[task.remote(request, command)] = index
         outcomes: list[dict[str, Any]] = [{} for _ in requests]
         while pending:  # as each finishes
-            (reference,), _ = ray.wait(list(pending), num_returns=1)
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=RAY_WAIT_SECONDS)
+            if not ready:  # back here now and then: a Ctrl-C is seen only between Ray's calls
+                continue
+            (reference,) = ready
             index = pending.pop(reference)
             try:
                 outcome = ray.get(reference)

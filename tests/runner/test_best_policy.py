@@ -9,8 +9,10 @@ import pytest
 
 from hcp_bench.cli import TEST_POLICY_CHOICES, main
 from hcp_bench.leaderboard.build import KEY_DEFAULTS
-from hcp_bench.runner import evaluation, train
-from hcp_bench.runner.train import DEFAULT_TEST_POLICY, TEST_POLICIES, best_row, load_run
+from hcp_bench.runner import evaluation, plan, train
+from hcp_bench.runner.checkpoints import best_row
+from hcp_bench.runner.plan import DEFAULT_TEST_POLICY, TEST_POLICIES
+from hcp_bench.runner.rundir import load_run
 
 RUN = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "15", "--test-policy", "best-val"]
 """Three rows (every 5 episodes under `smoke`)."""
@@ -158,7 +160,7 @@ def test_the_command_line_offers_the_runners_test_policies():
 
 
 def test_a_board_reads_a_row_without_a_test_policy_as_the_runners_default():
-    protocol_default = train.Protocol.__dataclass_fields__["test_policy"].default
+    protocol_default = plan.Protocol.__dataclass_fields__["test_policy"].default
     assert KEY_DEFAULTS["test_policy"] == DEFAULT_TEST_POLICY == protocol_default
 
 

@@ -8,7 +8,7 @@ from hcp_bench.algorithms import get_algorithm
 from hcp_bench.cli import main
 from hcp_bench.runner import evaluate_pool, load_run, training_env_factory
 from hcp_bench.runner.finetune import SCORE_SEED, FinetuneRequest, finetune
-from hcp_bench.runner.train import read_progress
+from hcp_bench.runner.rundir import read_progress
 from tests.runner.test_train import recorded_before_the_field
 
 

@@ -7,8 +7,8 @@ import pytest
 
 import hcp_bench.runner
 from hcp_bench.cli import main
-from hcp_bench.runner import evaluation, pool_workers, train
-from hcp_bench.runner.train import counts_of
+from hcp_bench.runner import evaluation, pool_workers, reporting
+from hcp_bench.runner.checkpoints import counts_of
 
 
 def not_here(algorithm, split, pool, *args, **kwargs):
@@ -56,7 +56,7 @@ def test_a_pool_its_worker_left_no_result_for_is_tested_by_the_run_itself(tmp_pa
 
     monkeypatch.setattr(pool_workers, "final_test_in_workers", a_worker_that_wrote_only_the_last)
     monkeypatch.setattr(evaluation, "evaluate_pool", counted)
-    monkeypatch.setattr(train, "PLAIN_PROGRESS_SECONDS", 0.0)  # a worker's minute line at every episode
+    monkeypatch.setattr(reporting, "PLAIN_PROGRESS_SECONDS", 0.0)  # a worker's minute line at every episode
     argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(tmp_path)]
     assert main([*argv, "--test-workers", "2"]) == 0
     pools = list(evaluation.pools_to_test("reacher-E"))

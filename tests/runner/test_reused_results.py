@@ -8,7 +8,9 @@ import pytest
 
 from hcp_bench.algorithms import Budget, get_algorithm
 from hcp_bench.runner import evaluate_pool, training_env_factory
-from hcp_bench.runner.train import REUSED_RESULTS, RunRequest, run_training
+from hcp_bench.runner.plan import RunRequest
+from hcp_bench.runner.rundir import REUSED_RESULTS
+from hcp_bench.runner.train import run_training
 
 
 @pytest.mark.parametrize("name", ["zero-action", "random", "oracle"])
@@ -30,7 +32,7 @@ def _evaluation(out, name, split):
 
 
 def test_a_second_split_reuses_the_results_of_the_pools_it_shares(tmp_path, monkeypatch):
-    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
+    monkeypatch.setattr("hcp_bench.runner.final_test.git_commit", lambda: "0123abc")
     lines = []
     for split in ("reacher-E", "reacher-H"):
         run_training(RunRequest(algorithm="zero-action", split=split, out=tmp_path), report=lines.append)
@@ -43,12 +45,12 @@ def test_a_second_split_reuses_the_results_of_the_pools_it_shares(tmp_path, monk
 
 
 def test_nothing_is_reused_from_a_checkout_with_changes_or_for_a_learned_policy(tmp_path, monkeypatch):
-    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc+dirty")
+    monkeypatch.setattr("hcp_bench.runner.final_test.git_commit", lambda: "0123abc+dirty")
     for split in ("reacher-E", "reacher-H"):
         run_training(RunRequest(algorithm="zero-action", split=split, out=tmp_path), report=lambda line: None)
     assert _evaluation(tmp_path, "zero-action", "reacher-H")["reused_pools"] == []
     assert not (tmp_path / REUSED_RESULTS).exists()
-    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")  # clean, but a learned policy
+    monkeypatch.setattr("hcp_bench.runner.final_test.git_commit", lambda: "0123abc")  # clean, but a learned policy
     learned = tmp_path / "learned"
     for split in ("reacher-E", "reacher-H"):
         request = RunRequest(algorithm="hcp-e", split=split, budget=Budget(episodes=1), out=learned)
@@ -60,8 +62,8 @@ def test_nothing_is_reused_from_a_checkout_with_changes_or_for_a_learned_policy(
 def test_the_time_left_counts_only_the_pools_still_to_run(tmp_path, monkeypatch):
     """A sweep's second split tests its shared pools in no time: the final test's lines count
     the pools it will really run, not every pool after this one."""
-    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
-    monkeypatch.setattr("hcp_bench.runner.train.PLAIN_PROGRESS_SECONDS", 0.0)  # a line after every episode
+    monkeypatch.setattr("hcp_bench.runner.final_test.git_commit", lambda: "0123abc")
+    monkeypatch.setattr("hcp_bench.runner.reporting.PLAIN_PROGRESS_SECONDS", 0.0)  # a line after every episode
     run_training(RunRequest(algorithm="zero-action", split="reacher-E", out=tmp_path), report=lambda line: None)
     for stored in (tmp_path / REUSED_RESULTS).iterdir():  # two pools not yet tested from reacher-H's side
         if json.loads(stored.read_text())["pool"] in ("test:C", "test:G"):
@@ -80,7 +82,7 @@ def test_a_pool_another_run_tested_meanwhile_is_reused_not_tested_again(tmp_path
     earlier pool is read when the other comes to it (a pool takes up to hours)."""
     from hcp_bench.runner import evaluation
 
-    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
+    monkeypatch.setattr("hcp_bench.runner.final_test.git_commit", lambda: "0123abc")
     run_training(RunRequest(algorithm="zero-action", split="reacher-E", out=tmp_path), report=lambda line: None)
     kept = {}
     for stored in (tmp_path / REUSED_RESULTS).iterdir():
@@ -122,7 +124,7 @@ def test_a_killed_writes_temporary_among_the_shared_results_is_removed_once_it_i
 
     from tests.test_files import killed_mid_write
 
-    monkeypatch.setattr("hcp_bench.runner.train.git_commit", lambda: "0123abc")
+    monkeypatch.setattr("hcp_bench.runner.final_test.git_commit", lambda: "0123abc")
     shared = tmp_path / REUSED_RESULTS
     (old,) = killed_mid_write(shared / "old.json")
     (recent,) = killed_mid_write(shared / "recent.json")  # as a live write of another run

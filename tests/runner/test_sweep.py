@@ -206,7 +206,7 @@ def _fails_once_after_five_episodes(monkeypatch):
     real = train._continue
     calls = []
 
-    def fails_after_five_episodes(algorithm, plan, directory, rows, report, bar):
+    def fails_after_five_episodes(algorithm, plan, directory, rows, report, bar, events=train.NO_EVENTS):
         calls.append(getattr(algorithm, "episodes", 0))
         if len(calls) == 1:  # train and checkpoint the first row, then fail
             short = plan.request.__class__(**{**plan.request.__dict__, "budget": Budget(episodes=5)})
@@ -217,10 +217,11 @@ def _fails_once_after_five_episodes(monkeypatch):
                 rows,
                 report,
                 bar,
+                events,
             )
             (directory / "evaluation.json").unlink()
             raise RuntimeError("the machine went away")
-        return real(algorithm, plan, directory, rows, report, bar)
+        return real(algorithm, plan, directory, rows, report, bar, events)
 
     monkeypatch.setattr(train, "_continue", fails_after_five_episodes)
     return calls

@@ -9,7 +9,7 @@ from hcp_bench.algorithms import get_algorithm
 from hcp_bench.algorithms.protocol import Algorithm
 from hcp_bench.cli import main
 from hcp_bench.robots.splits import load_split, split_sha256
-from hcp_bench.runner.train import split_task, training_env_factory
+from hcp_bench.runner.plan import split_task, training_env_factory
 from tests.test_files import killed_mid_write
 
 
@@ -118,7 +118,7 @@ def test_only_an_env_the_algorithm_refuses_is_one_line_a_bug_in_its_constructor_
 
     from hcp_bench.algorithms import AlgorithmError, UnsupportedEnv
     from hcp_bench.runner import RunRequest, plan_run, run_training
-    from hcp_bench.runner.train import CannotRun
+    from hcp_bench.runner.plan import CannotRun
 
     def refusing(error):
         class Refusing(Algorithm):
@@ -368,7 +368,8 @@ def test_a_run_stopped_in_its_final_test_resumes_with_the_pools_left(tmp_path, m
 
 
 def test_rows_written_after_the_last_checkpoint_are_dropped_on_resume(tmp_path, capsys):
-    from hcp_bench.runner.train import PROTOCOLS, read_progress, write_progress
+    from hcp_bench.runner.plan import PROTOCOLS
+    from hcp_bench.runner.rundir import read_progress, write_progress
 
     assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
@@ -398,10 +399,11 @@ def test_a_run_resumes_on_the_device_it_was_started_with_and_records_it(tmp_path
 def test_without_its_own_counts_a_run_resumes_from_the_count_recorded_with_its_checkpoint(tmp_path, monkeypatch):
     """A plug-in that keeps no `episodes`/`steps` (as SB3's does not): `checkpoint-count.json`
     says which row the checkpoint belongs to."""
-    from hcp_bench.runner import train
-    from hcp_bench.runner.train import CHECKPOINT_COUNT, PROTOCOLS, read_progress, write_progress
+    from hcp_bench.runner import checkpoints
+    from hcp_bench.runner.plan import PROTOCOLS
+    from hcp_bench.runner.rundir import CHECKPOINT_COUNT, read_progress, write_progress
 
-    monkeypatch.setattr(train, "counted", lambda algorithm, unit: None)
+    monkeypatch.setattr(checkpoints, "counted", lambda algorithm, unit: None)
     assert main(["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]) == 0
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
     assert json.loads((directory / CHECKPOINT_COUNT).read_text())["episodes"] == 5
@@ -424,7 +426,7 @@ def test_without_its_own_counts_a_run_resumes_from_the_count_recorded_with_its_c
 
 
 def test_without_a_bar_plain_lines_show_progress_between_validations(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("hcp_bench.runner.train.PLAIN_PROGRESS_SECONDS", 0.0)  # a line after every episode
+    monkeypatch.setattr("hcp_bench.runner.reporting.PLAIN_PROGRESS_SECONDS", 0.0)  # a line after every episode
     argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "3", "--quiet", "--out", str(tmp_path)]
     assert main(argv) == 0
     lines = capsys.readouterr().out.splitlines()
@@ -453,7 +455,7 @@ def test_a_bar_shows_training_with_recent_success_and_then_each_test_pool(tmp_pa
 
 
 def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_path, capsys):
-    from hcp_bench.runner.train import read_progress
+    from hcp_bench.runner.rundir import read_progress
 
     argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "10", "--out", str(tmp_path)]
     assert main([*argv, "--zero-shot", "test:Q"]) == 2  # not a pool of the split: nothing is written
@@ -473,7 +475,8 @@ def test_zero_shot_pools_are_scored_beside_validation_and_survive_resume(tmp_pat
 
 
 def test_set_changes_the_presets_config_and_resume_keeps_it(tmp_path, capsys):
-    from hcp_bench.runner.train import _request_of, info_of, plan_run
+    from hcp_bench.runner.plan import plan_run
+    from hcp_bench.runner.rundir import info_of, request_of
 
     argv = ["run", "--algo", "hcp-e", "--split", "reacher-E", "--episodes", "2", "--out", str(tmp_path)]
     assert main([*argv, "--set", "overlap=maybe"]) == 2
@@ -485,7 +488,7 @@ def test_set_changes_the_presets_config_and_resume_keeps_it(tmp_path, capsys):
     info = info_of(directory)
     assert info["overrides"] == ["overlap=true", "gradient_steps=3"]
     assert info["config"]["overlap"] is True and info["config"]["gradient_steps"] == 3
-    assert plan_run(_request_of(info, directory)).config.overlap is True  # what a resume before a checkpoint builds
+    assert plan_run(request_of(info, directory)).config.overlap is True  # what a resume before a checkpoint builds
 
 
 @pytest.mark.parametrize(
@@ -576,7 +579,7 @@ def test_a_run_from_before_a_config_field_goes_on_as_it_ran(tmp_path, capsys):
     (`FIELDS_ADDED`). Before, the field's new default built narrower networks than the
     checkpoint's, and the run could be neither tested nor resumed."""
 
-    from hcp_bench.runner.train import load_run
+    from hcp_bench.runner.rundir import load_run
 
     argv = ["run", "--algo", "ddpg-her", "--split", "reacher-E", "--episodes", "5", "--out", str(tmp_path)]
     assert main([*argv, "--set", "achieved_goal_input=true"]) == 0
@@ -593,7 +596,7 @@ def test_a_run_from_before_the_warm_up_field_took_gradient_steps_during_the_warm
     reads back so (a run resumed before its first checkpoint, finetune's scratch arm)."""
     import shutil
 
-    from hcp_bench.runner.train import load_run
+    from hcp_bench.runner.rundir import load_run
 
     directory = tmp_path / "ddpg-her-reacher-E-seed0"
     shutil.copytree(short_ddpg_run, directory)
@@ -638,7 +641,7 @@ def test_actor_processes_that_outlive_a_killed_run_do_not_hold_its_lock(tmp_path
     import sys
     import time
 
-    from hcp_bench.runner.train import holding_run
+    from hcp_bench.runner.rundir import holding_run
 
     out = tmp_path / "runs"
     command = [sys.executable, "-m", "hcp_bench", "run", "--algo", "ppo", "--split", "hopper", "--steps", "200000"]
@@ -667,7 +670,8 @@ def test_a_run_written_by_another_process_after_it_was_read_is_not_gone_on_with(
     import os
     import shutil
 
-    from hcp_bench.runner.train import RunBusy, continue_run, reopen
+    from hcp_bench.runner.rundir import RunBusy
+    from hcp_bench.runner.train import continue_run, reopen
 
     directory = tmp_path / "run"
     shutil.copytree(short_ddpg_run, directory)
@@ -830,7 +834,7 @@ def test_resume_refuses_options_it_would_ignore(tmp_path, capsys):
 def test_a_checkout_is_dirty_with_changed_or_new_code_but_not_with_the_boards_a_sweep_writes(tmp_path):
     import subprocess
 
-    from hcp_bench.runner.train import git_commit
+    from hcp_bench.runner.rundir import git_commit
 
     def git(*args):
         subprocess.run(["git", *args], cwd=tmp_path, check=True, capture_output=True)

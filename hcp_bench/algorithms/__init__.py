@@ -14,7 +14,16 @@ from hcp_bench.algorithms.protocol import (
     UnsupportedEnv,
     construct,
 )
-from hcp_bench.algorithms.registry import GROUP, algorithm_table, get_algorithm, registrations
+from hcp_bench.algorithms.registry import (
+    GROUP,
+    BrokenAlgorithm,
+    algorithm_table,
+    get_algorithm,
+    register,
+    registrations,
+    supported_tasks,
+    unregister,
+)
 
 __all__ = [
     "ADAPT_MODES",
@@ -22,6 +31,7 @@ __all__ = [
     "Agent",
     "Algorithm",
     "AlgorithmError",
+    "BrokenAlgorithm",
     "Budget",
     "NoConfig",
     "Progress",
@@ -29,5 +39,8 @@ __all__ = [
     "construct",
     "algorithm_table",
     "get_algorithm",
+    "register",
     "registrations",
+    "supported_tasks",
+    "unregister",
 ]

@@ -2,14 +2,17 @@
 
 A value is read as its field's current type: `true`/`false` (or `yes`/`no`, `1`/`0`) for a
 bool, an int, a float, a comma-separated tuple (`128,256,256`), or text. An unknown field
-names the closest ones; a value that does not read as its type says so.
+names the closest ones; a value that does not read as its type says so. `config_fields` and
+`setting_text` describe a config the same way, for `hcp-bench algos show NAME`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
-from collections.abc import Sequence
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 _TRUE, _FALSE = ("true", "yes", "1", "on"), ("false", "no", "0", "off")
@@ -71,3 +74,54 @@ def parse_value(current: Any, text: str, where: str) -> Any:
     except ValueError:
         raise ValueError(f"{where}: {text!r} does not read as {type(current).__name__}") from None
     raise ValueError(f"{where}: a {type(current).__name__} field cannot be set from the command line")
+
+
+@dataclass(frozen=True)
+class ConfigField:
+    """One field of an algorithm's config, as `hcp-bench algos show` lists it."""
+
+    name: str
+    type: str
+    """As the config class annotates it (`float`, `tuple[int, ...]`)."""
+    default: Any
+    """Its default, or `dataclasses.MISSING` for a field the config requires."""
+    presets: Mapping[str, Any]
+    """Its value in each preset, by preset name."""
+
+
+def config_fields(config_class: type, presets: Mapping[str, Any]) -> list[ConfigField]:
+    """The fields of `config_class` (a dataclass), with their types, defaults and values in each
+    of `presets` (configs of that class, by name)."""
+    rows = []
+    for field in dataclasses.fields(config_class):
+        if field.default is not dataclasses.MISSING:
+            default = field.default
+        elif field.default_factory is not dataclasses.MISSING:
+            default = field.default_factory()
+        else:
+            default = dataclasses.MISSING
+        values = {name: getattr(config, field.name) for name, config in presets.items()}
+        rows.append(ConfigField(field.name, _annotation(field.type), default, values))
+    return rows
+
+
+def _annotation(kind: Any) -> str:
+    """A field's type as its class writes it: `float`, `tuple[int, ...]` (a string already where
+    the config's module has `from __future__ import annotations`)."""
+    if isinstance(kind, str):
+        return kind
+    if isinstance(kind, type) and not typing.get_args(kind):
+        return kind.__name__
+    return str(kind).replace("typing.", "")
+
+
+def setting_text(value: Any) -> str:
+    """`value` as `--set FIELD=VALUE` writes it (what `parse_value` reads back): `true`/`false`,
+    a number, a comma-separated tuple, text; `(required)` for a field without a default."""
+    if value is dataclasses.MISSING:
+        return "(required)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (tuple, list)):
+        return ",".join(setting_text(item) for item in value)
+    return str(value)

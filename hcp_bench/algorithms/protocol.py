@@ -17,11 +17,12 @@ the last three: a vector per robot of the training pool, and an agent bound to i
         conditions_on = "the HCP-E kinematic vector"
         hardware = "kinematic"            # what HardwareObservation adds to its observations
         Config = MyConfig                 # @dataclass(frozen=True, kw_only=True)
-        presets = {"smoke": MyConfig(...), "cpu": MyConfig(...), "paper": MyConfig(...)}
+        presets = {"smoke": MyConfig(...), "cpu": MyConfig(...), "paper": MyConfig(...)}  # optional
 
         def train(self, budget, callback=None): ...
         def act(self, observation): ...
-        def state_dict(self): ...         # what save() stores and load() restores
+        def state_dict(self): ...         # what save() stores and load() restores: tensors, numpy
+                                          # arrays, plain Python values, and lists and dicts of them
         def load_state_dict(self, state): ...
         replay_keys = ("buffer",)         # state_dict keys a published policy leaves out
         optimiser_keys = ("optimiser",)   # and those a stage record keeps, a published policy not
@@ -162,7 +163,9 @@ class Algorithm(ABC):
     `FIELDS_ADDED` (a dict), the value that keeps a config recorded before the field existed
     as it ran (`recorded_config`); a field it does not name takes its default."""
     presets: ClassVar[Mapping[str, Any]] = {}
-    """Named configs: `paper` (the reference's settings), `cpu` (for two cores), `smoke` (seconds)."""
+    """Named configs: `paper` (the reference's settings), `cpu` (for two cores), `smoke` (seconds).
+    Optional: an algorithm without presets runs every preset with its config's defaults
+    (`Config()`; `preset_notice` says so), the preset still choosing the run's budget and test."""
 
     def __init__(self, config: Any, env_factory: EnvFactory, *, seed: int = 0, device: str = "cpu") -> None:
         if not isinstance(config, self.Config):
@@ -174,10 +177,27 @@ class Algorithm(ABC):
 
     @classmethod
     def preset(cls, name: str) -> Any:
-        """The config called `name`; a ValueError listing the presets otherwise."""
+        """The config called `name`, or, for an algorithm without presets, its config's defaults
+        (`Config()`) whatever the name; a ValueError listing the presets otherwise."""
+        if not cls.presets:
+            try:
+                return cls.Config()
+            except TypeError as error:  # a field without a default
+                raise ValueError(
+                    f"{cls.name} has no presets, and its config has no defaults to run with ({error}): give it "
+                    "presets, or every field a default"
+                ) from error
         if name not in cls.presets:
             raise ValueError(f"{cls.name}: no preset {name!r}; presets: {sorted(cls.presets)}")
         return cls.presets[name]
+
+    @classmethod
+    def preset_notice(cls, name: str) -> str | None:
+        """What a command says when it runs preset `name` of this algorithm and the preset is not
+        the algorithm's own (it has none): None where it is."""
+        if cls.presets:
+            return None
+        return f"{cls.name} has no presets: running with its config's defaults ({cls.Config.__name__}())"
 
     # -- learning ---------------------------------------------------------------------------
     @abstractmethod
@@ -200,7 +220,10 @@ class Algorithm(ABC):
 
     # -- checkpoints ------------------------------------------------------------------------
     def state_dict(self) -> dict[str, Any]:
-        """Everything `load` needs to resume (networks, optimisers, replay, counters)."""
+        """Everything `load` needs to resume (networks, optimisers, replay, counters): tensors,
+        numpy arrays and scalars (given back as numpy), None, bool, int, float, str, bytes, and
+        lists, tuples and dicts (str or int keys) of them; `save` refuses anything else, naming
+        its key (`hcp_bench.algorithms.checkpoint`)."""
         return {}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:

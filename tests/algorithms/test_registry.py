@@ -16,7 +16,7 @@ def test_every_registered_algorithm_loads_and_names_itself():
     for name, registration in found.items():
         algorithm = registration.load()  # a typo in a "module:attr" string fails here
         assert issubclass(algorithm, Algorithm) and algorithm.name == name
-        assert algorithm.conditions_on and set(algorithm.presets) >= {"smoke"}
+        assert algorithm.conditions_on and (not algorithm.presets or set(algorithm.presets) >= {"smoke"})
 
 
 def test_an_unknown_name_lists_the_closest_ones():

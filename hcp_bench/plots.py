@@ -22,7 +22,9 @@
 Each reads the run directories under `runs` (`hcp-bench run` writes them), or the fine-tuning
 directory, and writes a PNG: the zero-shot bars and the violins the finished runs'
 `evaluation.json`, the learning curves every run's `progress.csv`, finished or not (a seed
-still training shortens its line to the validations it has reached).
+still training shortens its line to the validations it has reached). A success rate is drawn
+in percent on a fixed 0-100 % axis, the same in every figure; the hopper's return keeps an
+automatic axis.
 """
 
 from __future__ import annotations
@@ -125,6 +127,13 @@ def _percent(metric: str) -> tuple[float, str]:
     return (100.0, "success (%)") if metric == "success" else (1.0, "return")
 
 
+def _score_axis(axes, metric: str) -> None:
+    """A success rate on a fixed 0-100 % axis, so that figures compare at a glance (and a low
+    curve is not blown up to fill its panel); a return (the hopper's) keeps the automatic one."""
+    if metric == "success":
+        axes.set_ylim(0.0, 100.0)
+
+
 class Curve(NamedTuple):
     """One line of `learning_curves`: the seeds' mean count at each validation they all reached,
     and each seed's score there (seeds x points)."""
@@ -188,6 +197,7 @@ def learning_curves(runs: Path, split: str, out: Path, pool: str = "val") -> Pat
             axes.fill_between(curve.x, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.2)
     which = "validation" if pool == "val" else f"zero-shot {pool}"
     axes.set(xlabel=f"training {unit}", ylabel=f"{which} {label}", title=f"{split}: learning curves")
+    _score_axis(axes, metric)
     axes.legend()
     axes.grid(alpha=0.3)
     return _save(figure, out)
@@ -250,6 +260,7 @@ def zero_shot(runs: Path, split: str, out: Path) -> Path:
         axes.bar(positions, means, width, yerr=errors, capsize=3, label=algorithm)
     axes.set_xticks(np.arange(len(pools)), [pool.removeprefix("test:") for pool in pools])
     axes.set(xlabel="test pool (robot type)", ylabel=label, title=f"{split}: zero-shot, mean +- std over trials")
+    _score_axis(axes, results.metric)
     axes.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))  # beside the bars, which reach the top
     axes.grid(axis="y", alpha=0.3)
     return _save(figure, out)
@@ -278,6 +289,7 @@ def damping_violins(runs: Path, out: Path) -> Path:
             parts = axes.violinplot(data, positions=positions, widths=width, showmedians=True)
             parts["bodies"][0].set_label(name)
     success.set(xlabel="damping range", ylabel=label, title="damping stress: success, mean +- std over trials")
+    _score_axis(success, results.metric)
     distance.set(xlabel="damping range", ylabel="final distance (m)", title="damping stress: final distance")
     length.set(xlabel="damping range", ylabel="episode length (steps)", title="damping stress: episode length")
     for axes in (success, distance, length):
@@ -315,6 +327,7 @@ def finetune_curves(directory: Path, out: Path) -> Path:
             )
     _, ylabel = _percent(metric)
     axes.set(xlabel=f"{unit} on {plan['pool']}", ylabel=ylabel, title=f"{plan['split']}: fine-tuning on {plan['pool']}")
+    _score_axis(axes, metric)
     axes.legend()
     axes.grid(alpha=0.3)
     return _save(figure, out)

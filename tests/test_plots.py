@@ -65,6 +65,37 @@ def test_curves_and_zero_shot_are_drawn_from_runs(tmp_path, capsys, monkeypatch)
     (error_lines,) = bars.containers[0].lines[2]
     bottom, top = error_lines.get_segments()[0][:, 1]
     assert top - bottom == pytest.approx(2 * np.std([10, 20, 10, 30]))  # +- the std over the four trials
+    assert curves.get_ylim() == bars.get_ylim() == (0.0, 100.0)  # success: the fixed 0-100 % axis, not the data's
+
+
+def _hopper_run(root, name, seed, scores, validations):
+    """A finished hopper run: trial returns on test:hopper and validation returns at 500, 1000."""
+    directory = _fake_run(root, name, seed, scores, pool="test:hopper")
+    info = json.loads((directory / "run.json").read_text())
+    (directory / "run.json").write_text(json.dumps({**info, "split": "hopper", "task": "hopper"}))
+    evaluation = json.loads((directory / "evaluation.json").read_text())
+    evaluation["results"][0]["metric"] = "return"
+    (directory / "evaluation.json").write_text(json.dumps(evaluation))
+    rows = [f"{e},{1000 * e},1,{v},return" for e, v in zip((500, 1000), validations)]
+    (directory / "progress.csv").write_text(
+        "episodes,steps,wall_seconds,val_score,val_metric\n" + "\n".join(rows) + "\n"
+    )
+
+
+def test_the_hoppers_return_keeps_an_automatic_axis(tmp_path, monkeypatch):
+    """Only a success rate is held to 0-100 %: returns in the thousands are drawn whole."""
+    _hopper_run(tmp_path, "hcp-e-0", 0, [1800.0, 2400.0], [300.0, 2100.0])
+    _hopper_run(tmp_path, "hcp-e-1", 1, [1500.0, 2000.0], [250.0, 1900.0])
+    drawn = _keep_axes(monkeypatch)
+    for kind in ("curves", "zero-shot"):
+        out = tmp_path / f"{kind}.png"
+        assert main(["plot", kind, "--split", "hopper", "--runs", str(tmp_path), "--out", str(out)]) == 0
+        assert _drawn(out)
+    ((curves,), (bars,)) = drawn["curves"], drawn["zero-shot"]
+    assert curves.get_ylabel() == "validation return" and bars.get_ylabel() == "return"
+    bottom, top = curves.get_ylim()
+    assert bottom <= 250.0 and 2100.0 <= top < 3000.0, "the returns' own range, not 0-100"
+    assert np.mean([1800, 2400, 1500, 2000]) + np.std([1800, 2400, 1500, 2000]) <= bars.get_ylim()[1] < 3000.0
 
 
 def test_zero_shot_curves_come_from_the_runs_that_scored_the_pool(tmp_path, capsys):
@@ -121,6 +152,8 @@ def test_damping_violins_show_each_ranges_success_and_its_episodes_distances_and
     ((success, distance, length),) = drawn.values()  # one figure
     for axes in (success, distance, length):
         assert [label.get_text() for label in axes.get_xticklabels()] == ["0.01-2", "2-10", "40-50"]
+    assert success.get_ylim() == (0.0, 100.0)  # the success rate on the fixed axis; distances and lengths their own
+    assert distance.get_ylim()[1] < 1.0 and length.get_ylim()[1] > 100.0
     ddpg, hcp_e = success.containers  # one error bar per algorithm, sorted by name
     # each range's trials over both seeds
     np.testing.assert_allclose(hcp_e.lines[0].get_ydata().astype(float), [75.0, 50.0, 0.0])
@@ -164,7 +197,7 @@ def test_a_broken_run_json_is_named_in_one_line(tmp_path, capsys):
     assert "some-run/run.json lacks ['budget', 'preset', 'seed', 'task']" in capsys.readouterr().err
 
 
-def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):
+def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys, monkeypatch):
     directory = tmp_path / "hcp-e-reacher-E-seed0" / "finetune" / "test-E"
     for arm, scores in (("pretrained", (0.3, 0.6, 0.8)), ("scratch", (0.0, 0.1, 0.2))):
         (directory / arm).mkdir(parents=True)
@@ -176,9 +209,11 @@ def test_a_fine_tuning_run_is_drawn_with_both_arms(tmp_path, capsys):
     (directory / "finetune.json").write_text(json.dumps(plan))
     run = {"algorithm": "hcp-e", "split": "reacher-E", "task": "reacher", "preset": "cpu", "seed": 0, "budget": {}}
     (directory.parent.parent / "run.json").write_text(json.dumps(run))
-    out = tmp_path / "finetune.png"
+    out, drawn = tmp_path / "finetune.png", _keep_axes(monkeypatch)
     argv = ["plot", "finetune", "--run", str(tmp_path / "hcp-e-reacher-E-seed0"), "--out", str(out)]
     assert main([*argv, "--pool", "test:E"]) == 0 and _drawn(out)
+    ((axes,),) = drawn.values()
+    assert axes.get_ylim() == (0.0, 100.0)  # success, on the fixed axis
     out.unlink()
     assert main([*argv, "--pool", "held-out"]) == 0 and _drawn(out)  # as `finetune --pool held-out`
     assert main([*argv, "--pool", "test:A"]) == 2

@@ -9,6 +9,7 @@ is dropped without `close()` disconnects its client when it is garbage-collected
 from __future__ import annotations
 
 import weakref
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium
@@ -19,7 +20,7 @@ from hcp_bench.envs.robot_pool import RobotPool, check_family, make_pool
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.loading import LoadedRobot, connect, load_robot
-from hcp_bench.sim.render import Camera, camera_image, image_size
+from hcp_bench.sim.render import Camera, arm_scene_camera, camera_changes, camera_image, changed_camera, image_size
 from hcp_bench.sim.settings import PhysicsSettings
 
 RENDER_WIDTH = 320
@@ -47,12 +48,18 @@ class RobotEnv(gymnasium.Env):
         physics: PhysicsSettings | None = None,
         width: int = RENDER_WIDTH,
         height: int = RENDER_HEIGHT,
+        camera: Mapping[str, Any] | None = None,
     ) -> None:
-        """`width` and `height` are the pixels of the frames `render()` returns."""
+        """`width` and `height` are the pixels of the frames `render()` returns. `camera` changes
+        the view they are seen from: a dict of some of `target` (3 numbers, m: the point looked
+        at), `distance` (m), `yaw` and `pitch` (degrees, PyBullet's), each in place of the env's
+        own (`render_camera()`); e.g. `camera=dict(target=(0.6, 0, 0.05), distance=1.0)`."""
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
                 f"render_mode: expected one of {self.metadata['render_modes']} or None, got {render_mode!r}"
             )
+        self.camera_changes = camera_changes(camera)
+        """What `camera` changes of the env's own view (checked): key -> value."""
         split = split if split is not None or robot is not None else self.default_split
         self.pool: RobotPool = make_pool(self.task, split, pool, robot, self.family)
         self.render_mode = render_mode
@@ -95,7 +102,7 @@ class RobotEnv(gymnasium.Env):
             self.robot = None
         bodies = self._body_ids()
         try:
-            self.robot = load_robot(spec, self.client_id, self.tool)
+            self.robot = load_robot(spec, self.client_id, self.tool, visual=self.render_mode is not None)
         except BaseException:
             for body in self._body_ids() - bodies:  # what the failed load left in the scene
                 pybullet.removeBody(body, physicsClientId=self.client_id)
@@ -152,14 +159,20 @@ class RobotEnv(gymnasium.Env):
         if self.client_id is None:
             raise RuntimeError("the env is closed; make a new one")
         self._place_render_markers()
-        return camera_image(self.client_id, self._camera(), self.render_width, self.render_height)
+        return camera_image(self.client_id, self.render_camera(), self.render_width, self.render_height)
+
+    def render_camera(self) -> Camera:
+        """(target, distance, yaw, pitch) of the camera `render()` looks through now: the env's
+        own view with what the `camera` option changes."""
+        return changed_camera(self._camera(), self.camera_changes)
 
     def _place_render_markers(self) -> None:
         """Creates (at the first frame) and places the scene's visual-only markers, if any."""
 
     def _camera(self) -> Camera:
-        """(target, distance, yaw, pitch) of the camera `render` looks through."""
-        return (0.45, 0.0, 0.25), 1.6, 35.0, -25.0
+        """The env's own view (`render_camera` applies the `camera` option to it). By default the
+        whole reach of the bank's arms, from the side and above (`arm_scene_camera`)."""
+        return arm_scene_camera(self.render_width, self.render_height)
 
     def close(self) -> None:
         """Disconnects the env's client; closing again does nothing."""

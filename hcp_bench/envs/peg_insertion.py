@@ -5,25 +5,29 @@ A table whose top is at z = 0.05 m has a square hole, 0.04 x 0.04 m and 0.10 m d
 table top, so success needs the peg more than 0.03 m into the hole. Robots start at q = 0 (the
 horizontal, fully extended pose). `hole="random"` moves the table within a 0.2 m cube, centred
 on the fixed position, at every reset.
+
+Frames (`render_mode="rgb_array"`, `width` x `height` pixels, 320 x 240 by default) show the arm,
+the peg and the hole (dark) from the side and above, far enough back that every joint and the
+peg of every arm of the bank, in any pose, stay in the frame (`arm_scene_camera`). A closer or
+other view: `camera=dict(target=..., distance=..., yaw=..., pitch=...)`, any of the four, e.g.
+`camera=dict(target=(0.6, 0.0, 0.05), distance=1.0)` for the hole up close.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 
+from hcp_bench.definition import HOLE_DEPTH, HOLE_SIZE, RANDOM_HOLE_RANGE, TABLE_CENTRE, TABLE_TOP, TARGET_DEPTH
 from hcp_bench.envs.goal_env import GoalEnv
 from hcp_bench.sim.bullet import pybullet
-from hcp_bench.sim.render import Camera, add_visual_boxes, move_body
+from hcp_bench.sim.render import add_visual_boxes, camera_changes, move_body
 from hcp_bench.sim.robot_model import RobotModel
 
-TABLE_CENTRE = np.array([0.6, 0.0])
-TABLE_TOP = 0.05
 TABLE_SIZE = 0.8
-HOLE_SIZE = 0.04
-HOLE_DEPTH = 0.10
 TABLE_THICKNESS = 0.15
-TARGET_DEPTH = 0.05
-RANDOM_HOLE_RANGE = 0.1  # half-width of the cube the table moves in
 HOLES = ("fixed", "random")
 HOLE_RGBA = (0.12, 0.08, 0.06, 1.0)
 """Dark brown: the hole's walls, floor and rim in rendered frames (visual only)."""
@@ -31,15 +35,21 @@ RIM_WIDTH = 0.01
 
 
 class PegInsertionEnv(GoalEnv):
+    """Arguments as `GoalEnv`'s, and `hole` ("fixed" or "random") and `camera`: a dict of some of
+    `target` (3 numbers, m: the point looked at), `distance` (m), `yaw` and `pitch` (degrees,
+    PyBullet's), each in place of the default view's (`render_camera()` gives the view in use)."""
+
     tool = "peg"
 
-    def __init__(self, *args, hole: str = "fixed", **kwargs) -> None:
+    def __init__(self, *args, hole: str = "fixed", camera: Mapping[str, Any] | None = None, **kwargs) -> None:
         if hole not in HOLES:
             raise ValueError(f"hole: expected one of {list(HOLES)}, got {hole!r}")
+        changes = camera_changes(camera)
         self.hole = hole
         self.task = f"peg-{hole}"
         self.default_split = f"peg-{hole}-E"
         super().__init__(*args, **kwargs)
+        self.camera_changes = changes  # GoalEnv does not pass `camera` on to RobotEnv
         self.table_id = _build_table(self.client_id)
         self.table_offset = np.zeros(3)
 
@@ -70,10 +80,6 @@ class PegInsertionEnv(GoalEnv):
         if self._hole_marker is None:
             self._hole_marker = add_visual_boxes(self.client_id, _hole_lining(), HOLE_RGBA)
         move_body(self.client_id, self._hole_marker, self.table_offset)
-
-    def _camera(self) -> Camera:
-        """From the side and above: the arm's profile and the hole in front of it."""
-        return tuple(self.hole_centre + np.array([-0.15, 0.0, 0.1])), 1.0, 15.0, -35.0
 
 
 def _hole_lining() -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:

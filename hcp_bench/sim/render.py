@@ -9,8 +9,10 @@ simulated scene without changing its physics.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -52,15 +54,85 @@ MANIPULATOR_CAMERA: Camera = ((0.4, 0.2, 0.35), 1.2, 40.0, -22.0)
 _HOPPER_HEIGHT = 1.6
 HOPPER_CAMERA: Camera = ((0.0, 0.0, _HOPPER_HEIGHT / 2), 2.6, 0.0, -5.0)
 FIELD_OF_VIEW = 50.0  # degrees, vertical
+NEAR = 0.05  # m from the camera: nearer is not drawn
+FAR = 10.0  # m from the camera: farther is not drawn (for a camera over FAR - 5 m back: 5 m past its target)
 LEGEND_HEIGHT = 70  # pixels below the tiles of `render_grid`
+
+ARM_CENTRE = (0.0, 0.0, 0.08)
+"""World position (m) of the first joint (j0) of the bank's arms; the Fetch-like's is 0.18 m higher."""
+ARM_REACH = 1.9
+"""m: no joint of a bank arm, nor its tool's `poi` (the peg's bottom, the gripper's centre), gets
+farther than this from ARM_CENTRE, whatever its pose: no more than the sum of the offsets from
+j0 to `poi`, which is 1.88 m for the longest arm (I-val-0075, with the peg) and less for every
+other arm of the bank (a sweep over all of them)."""
+
+CAMERA_KEYS = ("target", "distance", "yaw", "pitch")
+"""What a camera option may set: `target` (3 numbers, m: the point looked at), `distance` (m, from
+the target), `yaw` and `pitch` (degrees, as PyBullet's `computeViewMatrixFromYawPitchRoll`)."""
 
 
 def _camera_matrices(camera: Camera, width: int, height: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """PyBullet's view and projection matrices (16 numbers each, column-major) of `camera`."""
     target, distance, yaw, pitch = camera
     view = pybullet.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2)
-    projection = pybullet.computeProjectionMatrixFOV(FIELD_OF_VIEW, width / height, 0.05, 10.0)
+    projection = pybullet.computeProjectionMatrixFOV(FIELD_OF_VIEW, width / height, NEAR, max(FAR, distance + 5.0))
     return view, projection
+
+
+def framing_distance(radius: float, width: int, height: int) -> float:
+    """The distance (m) from which a sphere of `radius` (m) around the target just fits a
+    `width` x `height` frame: the frame's narrower field of view, vertical or horizontal."""
+    half_vertical = math.radians(FIELD_OF_VIEW) / 2
+    half_horizontal = math.atan(math.tan(half_vertical) * width / height)
+    return radius / math.sin(min(half_vertical, half_horizontal))
+
+
+def arm_scene_camera(width: int, height: int, yaw: float = 30.0, pitch: float = -30.0) -> Camera:
+    """A camera that fits the sphere of ARM_REACH around ARM_CENTRE into a `width` x `height`
+    frame, seen from (`yaw`, `pitch`): every joint and the tool's `poi` of every bank arm, in any
+    pose, and whatever stands within that reach (the peg task's table), are in the frame."""
+    return ARM_CENTRE, framing_distance(ARM_REACH, width, height), yaw, pitch
+
+
+def camera_changes(changes: Mapping[str, Any] | None) -> dict[str, Any]:
+    """A camera option checked: a dict of some of CAMERA_KEYS (None: no change), each value of
+    its kind (`target` 3 finite numbers, `distance` a positive number, `yaw` and `pitch` finite
+    numbers); a ValueError in one line otherwise."""
+    if changes is None:
+        return {}
+    expected = ", ".join(CAMERA_KEYS)
+    if not isinstance(changes, Mapping):
+        raise ValueError(f"camera: expected a dict of some of {expected}, got {changes!r}")
+    checked: dict[str, Any] = {}
+    for key, value in changes.items():
+        if key not in CAMERA_KEYS:
+            raise ValueError(f"camera: unknown key {key!r}; expected some of {expected}")
+        if key == "target":
+            try:
+                target = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                target = np.empty(0)
+            if target.shape != (3,) or not np.isfinite(target).all():
+                raise ValueError(f"camera: target: expected 3 finite numbers (m), got {value!r}")
+            checked[key] = tuple(target.tolist())
+            continue
+        number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+        if not number or not math.isfinite(value) or (key == "distance" and value <= 0):
+            kind = "a positive number of metres" if key == "distance" else "a finite number of degrees"
+            raise ValueError(f"camera: {key}: expected {kind}, got {value!r}")
+        checked[key] = float(value)
+    return checked
+
+
+def changed_camera(camera: Camera, changes: Mapping[str, Any]) -> Camera:
+    """`camera` with the entries of `changes` (checked by `camera_changes`) in place of its own."""
+    target, distance, yaw, pitch = camera
+    return (
+        tuple(changes.get("target", target)),
+        changes.get("distance", distance),
+        changes.get("yaw", yaw),
+        changes.get("pitch", pitch),
+    )
 
 
 def camera_image(client_id: int, camera: Camera, width: int, height: int) -> np.ndarray:

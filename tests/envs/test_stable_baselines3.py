@@ -6,6 +6,7 @@ Both work on what `gymnasium.make` returns and on it wrapped in `HardwareObserva
 """
 
 import re
+import warnings
 from pathlib import Path
 
 import gymnasium
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import SAC, HerReplayBuffer
-from stable_baselines3.common.env_checker import check_env
+from stable_baselines3.common.env_checker import _check_render, check_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import hcp_bench  # noqa: F401
@@ -49,6 +50,34 @@ def test_sb3_checker_passes_on_the_made_env(env_id, hardware):
     env = _make(env_id, hardware)
     check_env(env)
     env.close()
+
+
+RENDERED = ["hcp_bench/Reacher-v0", "hcp_bench/PegInsertion-v0", "hcp_bench/Hopper-v0"]
+
+
+@pytest.mark.parametrize("env_id", RENDERED)
+def test_sb3_checker_and_its_render_check_pass_on_the_rendered_envs(env_id):
+    """Made with render_mode="rgb_array", each env passes SB3's checker with its warnings on
+    (as errors here), and its render check: a frame in the declared mode, then `close()`. The
+    render check runs last here: `check_env(skip_render_check=False)` runs it in the middle and
+    then resets the closed env (below)."""
+    env = gymnasium.make(env_id, render_mode="rgb_array")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        check_env(env, warn=True)
+        _check_render(env, warn=True)
+    assert env.unwrapped.client_id is None, "the render check closed it"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=RuntimeError,
+    reason="SB3's check_env resets and steps the env after its render check closed it, and a closed env "
+    "refuses (tests/envs/test_robustness.py): it passes once close() leaves an env that reset() reopens",
+)
+def test_sb3_checker_with_its_render_check_in_place():
+    env = gymnasium.make("hcp_bench/Reacher-v0", render_mode="rgb_array")
+    check_env(env, warn=True, skip_render_check=False)
 
 
 @pytest.mark.parametrize("env_id,hardware", STACKS, ids=STACK_IDS)

@@ -7,15 +7,21 @@ import pytest
 
 from hcp_bench.cli import GRID_TYPES
 from hcp_bench.sim.render import (
+    ARM_CENTRE,
+    ARM_REACH,
     LEGEND_HEIGHT,
     add_marker,
+    camera_changes,
     camera_image,
+    changed_camera,
+    framing_distance,
     image_size,
     project,
     render_grid,
     render_robot,
     tile_label,
 )
+from hcp_bench.sim.robot_model import RobotModel
 
 WIDTH, HEIGHT = 160, 120
 
@@ -94,3 +100,48 @@ def test_the_grid_draws_the_tool_it_is_given(bank):
     arm, hopper = (slice(c * WIDTH, (c + 1) * WIDTH) for c in (0, 1))
     assert np.abs(gripper[:HEIGHT, arm].astype(int) - peg[:HEIGHT, arm].astype(int)).sum() > 0  # the arm's tool
     assert np.array_equal(gripper[:HEIGHT, hopper], peg[:HEIGHT, hopper])  # a hopper has none
+
+
+@pytest.mark.parametrize("width,height", [(640, 480), (240, 320), (100, 100)])
+def test_framing_distance_just_fits_a_sphere_in_the_frame(width, height):
+    """Every point of the sphere projects inside the frame, from any side; a sphere 10 % larger
+    does not fit: the narrower field of view, vertical or horizontal, sets the distance."""
+    target, radius = np.array([0.3, -0.2, 0.5]), 1.5
+    directions = np.random.default_rng(0).normal(size=(2000, 3))
+    directions = np.r_[directions / np.linalg.norm(directions, axis=1, keepdims=True), np.eye(3), -np.eye(3)]
+    for yaw, pitch in ((30.0, -30.0), (-100.0, 10.0)):
+        camera = (tuple(target), framing_distance(radius, width, height), yaw, pitch)
+        for scale, fits in ((1.0, True), (1.1, False)):
+            pixels = np.array([project(camera, width, height, target + scale * radius * d) for d in directions])
+            inside = (pixels >= 0).all(axis=1) & (pixels[:, 0] < width) & (pixels[:, 1] < height)
+            assert inside.all() == fits, (yaw, pitch, scale)
+
+
+def test_arm_reach_bounds_the_longest_arms_of_the_bank(bank):
+    """No joint nor the peg's bottom gets farther from ARM_CENTRE than j0's offset from it plus
+    the offsets from j0 to the peg's bottom (measured at q = 0), whatever the pose."""
+    for robot_id in ("I-val-0075", "E-train-0027", "G-val-0015", "fetch_like-test-0000"):
+        model = RobotModel(bank.robot(robot_id), "peg")
+        poi = model.poi_position(np.zeros(model.dof))  # and the joints' placements, in model.data
+        chain = np.array([*(model.data.oMi[i].translation for i in range(1, model.model.njoints)), poi])
+        bound = np.linalg.norm(chain[0] - ARM_CENTRE) + np.linalg.norm(np.diff(chain, axis=0), axis=1).sum()
+        assert bound <= ARM_REACH, robot_id
+
+
+def test_a_camera_option_changes_only_what_it_names():
+    camera = ((0.0, 0.0, 0.08), 4.5, 30.0, -30.0)
+    assert changed_camera(camera, camera_changes(None)) == camera
+    changes = camera_changes({"target": np.array([0.6, 0, 0.05]), "pitch": -60})
+    assert changes == {"target": (0.6, 0.0, 0.05), "pitch": -60.0}
+    assert changed_camera(camera, changes) == ((0.6, 0.0, 0.05), 4.5, 30.0, -60.0)
+    with pytest.raises(ValueError, match="camera: distance: expected a positive number of metres, got True"):
+        camera_changes({"distance": True})
+    with pytest.raises(ValueError, match="camera: target: expected 3 finite numbers"):
+        camera_changes({"target": "origin"})
+
+
+def test_a_far_camera_still_draws_the_scene(client):
+    """Far beyond 10 m (the projection's usual far plane), a marker at the target is drawn."""
+    add_marker(client, (0.0, 0.0, 0.0), (0.1, 0.85, 0.2, 1.0), 0.5)
+    image = camera_image(client, ((0.0, 0.0, 0.0), 20.0, 30.0, -20.0), 100, 100)
+    assert (image[..., 1].astype(int) > image[..., 0].astype(int) + 60).sum() > 5

@@ -7,10 +7,11 @@ import functools
 import json
 import os
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
+from hcp_bench.cli_common import UserError, reading_user_input
+from hcp_bench.cli_common import episode_progress as _episode_progress
+from hcp_bench.cli_common import pool_list as _pool_list
 from hcp_bench.robots.export import EXPORT_FORMATS
 from hcp_bench.robots.types import ROBOT_TYPES
 from hcp_bench.robots.urdf import TOOLS
@@ -19,28 +20,10 @@ from hcp_bench.runner.invocation import command_line, recording
 GRID_TYPES = ("A", "B", "C", "D", "E", "F", "G", "H", "I", "J", "fetch_like", "hopper")
 
 
-class UserError(Exception):
-    """A mistake in the command's input: reported in one line, exit status 2.
-
-    Only errors about what the user gave are turned into one: any other exception is a bug
-    and keeps its traceback.
-    """
-
-
-@contextmanager
-def reading_user_input(errors: tuple[type[Exception], ...] = (ValueError, FileNotFoundError)) -> Iterator[None]:
-    """Turns the ValueError or FileNotFoundError (or `errors`) of a library call that checks the
-    user's input (a spec file, a split or robot name, a count) into a UserError with the same
-    message. Only calls that check input go inside; the work they check goes after."""
-    try:
-        yield
-    except errors as error:
-        raise UserError(str(error)) from error
-
-
 def _robots_sample(args: argparse.Namespace) -> None:
     from hcp_bench.robots.export import export_robot
     from hcp_bench.robots.sampling import sample_robots
+    from hcp_bench.sim.settings import PhysicsSettings
 
     if args.count < 1:
         raise UserError(f"--count {args.count}: expected 1 or more robots")
@@ -49,7 +32,7 @@ def _robots_sample(args: argparse.Namespace) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for spec in specs:
-        suffix, text = export_robot(spec, args.format, args.tool)
+        suffix, text = export_robot(spec, args.format, args.tool, time_step=PhysicsSettings().time_step)
         (out / f"{spec.robot_id}{suffix}").write_text(text)
         (out / f"{spec.robot_id}.json").write_text(json.dumps(spec.to_dict(), indent=2) + "\n")
         print(out / spec.robot_id)
@@ -117,14 +100,56 @@ def _algos_list(args: argparse.Namespace) -> None:
 
     with reading_user_input():  # an algorithm registered twice (by the installed packages)
         rows = algorithm_table()
-    width = max((len(row["name"]) for row in rows), default=4)
-    for row in rows:
-        origin = f"{row['distribution']} {row['version']}"
-        print(f"{row['name']:{width}s}  {origin:24s} {row['conditions_on']}")
+    table = [("NAME", "DISTRIBUTION", "VERSION", "TASKS", "CONDITIONS ON")]
+    for row in rows:  # a broken plug-in is listed, with why, and breaks nothing else
+        tasks, conditions_on = ",".join(row["tasks"]), row["conditions_on"]
+        if row["broken"]:
+            tasks, conditions_on = "(broken)", f"broken: {row['broken']}"
+        table.append((row["name"], row["distribution"], row["version"], tasks, conditions_on))
+    widths = [max(len(line[column]) for line in table) for column in range(4)]
+    for line in table:
+        print("  ".join(f"{cell:{width}s}" for cell, width in zip(line, widths)) + f"  {line[4]}")
+
+
+def _algos_show(args: argparse.Namespace) -> None:
+    import dataclasses
+
+    from hcp_bench.algorithms import get_algorithm, registrations, supported_tasks
+    from hcp_bench.algorithms.config import config_fields, setting_text
+
+    with reading_user_input():  # an unknown or broken algorithm, one registered twice
+        algorithm = get_algorithm(args.name)
+        registration = registrations()[args.name]
+    hardware = "none (the task's observations only)"
+    if algorithm.hardware is not None:
+        hardware = f"{algorithm.hardware} (what HardwareObservation adds to the task's observations)"
+    print(f"{algorithm.name}  ({registration.distribution} {registration.version}, {registration.target})")
+    print(f"  conditions on: {algorithm.conditions_on}")
+    print(f"  hardware:      {hardware}")
+    print(f"  tasks:         {', '.join(supported_tasks(algorithm))} ({' and '.join(algorithm.families)} robots)")
+    print(f"  learns:        {'yes' if algorithm.learns else 'no: evaluated without training'}")
+    presets = dict(algorithm.presets)
+    if not presets:
+        print("  presets:       none: every --preset runs its config's defaults")
+    else:
+        print(f"  presets:       {', '.join(presets)} (hcp-bench run --preset NAME)")
+    config = algorithm.Config
+    fields = config_fields(config, presets) if dataclasses.is_dataclass(config) else []
+    if not fields:
+        print(f"  config:        {config.__name__}, with nothing to set")
+        return
+    print(f"  config:        {config.__name__} (hcp-bench run --set FIELD=VALUE, VALUE read as its type)")
+    table = [("FIELD", "TYPE", "DEFAULT", *presets)]
+    for field in fields:
+        values = [setting_text(field.presets[name]) for name in presets]
+        table.append((field.name, field.type, setting_text(field.default), *values))
+    widths = [max(len(line[column]) for line in table) for column in range(len(table[0]))]
+    for line in table:
+        print("    " + "  ".join(f"{cell:{width}s}" for cell, width in zip(line, widths)).rstrip())
 
 
 TEST_POLICY_CHOICES = ("last", "best-val")
-"""`hcp_bench.runner.train.TEST_POLICIES`, without importing the runner to build the parser."""
+"""`hcp_bench.runner.plan.TEST_POLICIES`, without importing the runner to build the parser."""
 TEST_POLICY_HELP = (
     "which policy the final test tests: last, the one at the end of the budget, or best-val, the "
     "checkpoint of the best validation row, as the authors test theirs (default: the preset's, last)"
@@ -139,16 +164,9 @@ goes on, --test-workers and --quiet apply), so they must be left at their defaul
 def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget, get_algorithm
     from hcp_bench.runner import RunRequest, plan_run, run_training
-    from hcp_bench.runner.train import (
-        PROTOCOLS,
-        CannotRun,
-        RunBusy,
-        RunExists,
-        continue_run,
-        default_budget,
-        reopen,
-        split_task,
-    )
+    from hcp_bench.runner.plan import PROTOCOLS, CannotRun, default_budget, split_task
+    from hcp_bench.runner.rundir import RunBusy, RunExists
+    from hcp_bench.runner.train import continue_run, reopen
 
     if args.resume is not None:
         given = [f"--{name.replace('_', '-')}" for name, unset in args.unset.items() if getattr(args, name) != unset]
@@ -193,6 +211,8 @@ def _run(args: argparse.Namespace) -> None:
             test_workers=args.test_workers,
         )
         plan = plan_run(request)
+    if (notice := plan.algorithm_class.preset_notice(args.preset)) is not None:
+        print(notice)
     try:
         run_training(plan, bar=_show_bar(args))
     except (RunExists, RunBusy, CannotRun) as error:  # the user's to settle; any other error is a bug
@@ -200,12 +220,13 @@ def _run(args: argparse.Namespace) -> None:
 
 
 def _finetune(args: argparse.Namespace) -> None:
+    from hcp_bench.cli_records import finetune_run_directory
     from hcp_bench.runner.finetune import FinetuneRequest, prepare_finetune, run_finetune
-    from hcp_bench.runner.train import CannotRun
+    from hcp_bench.runner.plan import CannotRun
 
     unit, budget = ("steps", args.steps) if args.steps is not None else ("episodes", args.episodes)
     request = FinetuneRequest(
-        run=Path(args.run_dir),
+        run=finetune_run_directory(args),
         pool=args.pool,
         unit=unit,
         budget=budget,
@@ -222,11 +243,6 @@ def _finetune(args: argparse.Namespace) -> None:
     print(run_finetune(plan))  # what fails from here on is not the user's
 
 
-def _pool_list(text: str | None) -> tuple[str, ...]:
-    """`--zero-shot test:E,test:A` as a tuple (empty when not given)."""
-    return tuple(name.strip() for name in (text or "").split(",") if name.strip())
-
-
 def _show_bar(args: argparse.Namespace) -> bool:
     """A progress bar on a terminal; plain lines with --quiet or when stdout is not one."""
     return not args.quiet and sys.stdout.isatty()
@@ -236,10 +252,20 @@ def _eval(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import get_algorithm
     from hcp_bench.robots.splits import load_split
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
+    from hcp_bench.runner.checkpoints import counts_of
     from hcp_bench.runner.evaluation import check_evaluation, untrained_algorithm
+    from hcp_bench.runner.plan import HELD_OUT, check_family, split_task
     from hcp_bench.runner.pool_workers import evaluate_in_workers, tested_policy_of
-    from hcp_bench.runner.train import HELD_OUT, check_family, counts_of, split_task, tested_checkpoint
+    from hcp_bench.runner.rundir import tested_checkpoint
 
+    if args.record is not None:
+        from hcp_bench.cli_records import eval_record
+
+        return eval_record(args)
+    if args.robots_dir is not None:
+        raise UserError("--robots-dir tests a published policy: give it with --record R")
+    if args.robots is None:
+        args.robots = 100
     tested = {}  # the checkpoint tested, for a trained run
     with reading_user_input():  # unknown algorithm or split, a missing or broken run directory
         if args.run_dir is not None:
@@ -302,28 +328,6 @@ def _eval(args: argparse.Namespace) -> None:
         print(json.dumps(data, indent=2))
 
 
-@contextmanager
-def _episode_progress(pool: str, total: int, quiet: bool) -> Iterator:
-    """`evaluate_pool`'s progress on stderr: a bar (tqdm) on a terminal, else a line every 100
-    episodes (`episode_line`, as eval's workers print); nothing with --json or --quiet."""
-    from tqdm import tqdm
-
-    from hcp_bench.runner.pool_workers import episode_line
-
-    if quiet:
-        yield None
-        return
-    bar = sys.stderr.isatty()
-    with tqdm(total=total, desc=pool, unit="episode", disable=not bar, dynamic_ncols=True) as progress_bar:
-
-        def report(done: int, total: int) -> None:
-            progress_bar.update(done - progress_bar.n)
-            if not bar:
-                episode_line(pool, done, total)
-
-        yield report
-
-
 def _leaderboard_build(args: argparse.Namespace) -> None:
     from hcp_bench.files import BrokenFile
     from hcp_bench.leaderboard import build
@@ -363,7 +367,8 @@ def _plot(args: argparse.Namespace) -> None:
         raise UserError(f"--out {out}: no directory {out.parent}")
     if args.kind == "finetune":
         from hcp_bench.runner.finetune import finetune_directory
-        from hcp_bench.runner.train import info_of, test_pools_named
+        from hcp_bench.runner.plan import test_pools_named
+        from hcp_bench.runner.rundir import info_of
 
         if args.run_dir is None or args.pool is None:
             raise UserError("plot finetune needs --run DIR (a run directory) and --pool (the pool fine-tuned on)")
@@ -662,7 +667,11 @@ def build_parser() -> argparse.ArgumentParser:
     tune = commands.add_parser(
         "finetune", help="train a run's policy further on new robots, beside a from-scratch run of the same budget"
     )
-    tune.add_argument("--run", dest="run_dir", required=True, help="a run directory written by `hcp-bench run`")
+    tune.add_argument("--run", dest="run_dir", help="a run directory written by `hcp-bench run`")
+    tune.add_argument("--record", help="a published record (leaderboards/records/TASK/NAME), instead of --run")
+    tune.add_argument(
+        "--out", default="runs/records", help="with --record: the folder the record is made a run directory in"
+    )
     tune.add_argument("--pool", required=True, help="the test pool to fine-tune on (e.g. test:E)")
     tune_budget = tune.add_mutually_exclusive_group(required=True)
     tune_budget.add_argument("--episodes", type=int, help="fine-tuning episodes per arm")
@@ -678,6 +687,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--algo", help="the algorithm (oracle, zero-action, random need no --run)")
     evaluate.add_argument("--run", dest="run_dir", help="a run directory written by `hcp-bench run`")
+    evaluate.add_argument(
+        "--record", help="a published record (leaderboards/records/TASK/NAME): its policy, no training"
+    )
+    evaluate.add_argument(
+        "--robots-dir", help="with --record: test on these robots (a folder of spec JSONs, as `robots sample` writes)"
+    )
     evaluate.add_argument("--split", type=_split_name, help="the split whose pools to test (default: the run's split)")
     evaluate.add_argument(
         "--task", help="the split's task, for splits with several (default: the run's task, or the split's only one)"
@@ -686,7 +701,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--pool", help="pools, comma-separated; held-out: the split's first test pool (default: every test pool)"
     )
     evaluate.add_argument("--trials", type=int, default=10, help="trials per pool")
-    evaluate.add_argument("--robots", type=int, default=100, help="robots per trial")
+    evaluate.add_argument(
+        "--robots", type=int, help="robots per trial (default: 100; with --robots-dir, its robots, at most 100)"
+    )
     evaluate.add_argument("--seed", type=_seed, default=0, help="first reset seed")
     evaluate.add_argument(
         "--algo-seed",
@@ -716,6 +733,9 @@ def build_parser() -> argparse.ArgumentParser:
     board_build.add_argument("--runs", default="runs", help="folder of run directories")
     board_build.add_argument("--out", default="leaderboards", help="folder of the boards")
     board_build.set_defaults(run=_leaderboard_build)
+    from hcp_bench.cli_records import add_parsers
+
+    add_parsers(commands, board)
     board_export = board.add_parser("export", help="write the boards out as one CSV or a Markdown table")
     board_export.add_argument("--csv", required=True, help="the file to write")
     board_export.add_argument("--task", help="one task's board (default: every board)")
@@ -775,9 +795,14 @@ def build_parser() -> argparse.ArgumentParser:
     algos = commands.add_parser("algos", help="the registered algorithms (entry points)").add_subparsers(
         dest="action", required=True
     )
-    algos.add_parser("list", help="name, distribution, version and what each conditions on").set_defaults(
-        run=_algos_list
+    algos.add_parser(
+        "list", help="name, distribution, version, tasks and what each conditions on (broken plug-ins too)"
+    ).set_defaults(run=_algos_list)
+    show = algos.add_parser(
+        "show", help="one algorithm: what it conditions on, its tasks, its config fields and presets (--set)"
     )
+    show.add_argument("name", help="a registered algorithm (hcp-bench algos list)")
+    show.set_defaults(run=_algos_show)
     return _formatted(parser)
 
 

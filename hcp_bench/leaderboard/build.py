@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from hcp_bench.algorithms.renames import migrated_run_info
 from hcp_bench.files import BrokenFile, atomic_path, read_json
 
 COLUMNS = (
@@ -74,7 +75,14 @@ COLUMNS = (
     "git_commit",
     "date",
     "command",
+    "record",
+    "record_sha256",
+    "stage_restarts",
 )
+"""A row's columns. `record`: the records of its seeds (`records/TASK/NAME` under the boards,
+in seed order, `-` for a seed without one) and `record_sha256` the SHA-256 of each one's
+`record.json`; `stage_restarts`: where a seed's run went on from a stage record with an empty
+replay, because its run folder was lost (`seed 1 at 3000 episodes`)."""
 BOOTSTRAP_RESAMPLES = 2000
 KEY = (
     "split",
@@ -120,10 +128,21 @@ def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, 
         run_path = directory / "run.json"
         if not run_path.is_file():
             continue
-        run = {**read_json(run_path, RUN_NEEDS), "_directory": str(directory)}
+        run = {**migrated_run_info(read_json(run_path, RUN_NEEDS)), "_directory": str(directory)}
+        if (directory / RECORD_MANIFEST).is_file():  # a published record: the row names it
+            manifest = read_json(directory / RECORD_MANIFEST, {"id"})
+            run["_record"] = {"id": f"records/{manifest['id']}", "sha256": _sha256(directory / RECORD_MANIFEST)}
         evaluation = read_json(evaluation_path, {"results"})
         check_results(evaluation_path, evaluation["results"])
         yield directory, run, evaluation
+
+
+RECORD_MANIFEST = "record.json"
+"""What makes a run directory a published record (`hcp_bench.runner.records`)."""
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
 RESULT_NEEDS = frozenset({"pool", "metric", "trials"})
@@ -299,7 +318,24 @@ def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
         "git_commit": " ".join(commits),
         "date": max(str(e.get("finished_at", "")) for _, e, _ in members),
         "command": reproducing_command(first, seeds),
+        "record": _record_cell(members, "id"),
+        "record_sha256": _record_cell(members, "sha256"),
+        "stage_restarts": "; ".join(
+            f"seed {run['seed']} at {_counts(restart)} (empty replay)"
+            for run, _, _ in members
+            for restart in run.get("stage_restarts", ())
+        ),
     }
+
+
+def _record_cell(members: list[tuple[dict, dict, dict]], field: str) -> str:
+    """The members' records' `field`, in seed order (`-` for one without); empty for none."""
+    values = [run.get("_record", {}).get(field, "-") for run, _, _ in members]
+    return "" if set(values) == {"-"} else " ".join(values)
+
+
+def _counts(restart: dict[str, Any]) -> str:
+    return ", ".join(f"{restart[unit]} {unit}" for unit in ("episodes", "steps") if restart.get(unit) is not None)
 
 
 def run_machines(run: dict[str, Any]) -> list[str]:
@@ -324,7 +360,7 @@ def _mean_count(members: list[tuple[dict, dict, dict]], unit: str) -> int | str:
 
 def _training_seconds(run: dict[str, Any], evaluation: dict[str, Any]) -> float:
     """The run's training wall time: from evaluation.json, else its progress.csv's last row."""
-    from hcp_bench.runner.train import read_progress
+    from hcp_bench.runner.rundir import read_progress
 
     if "training_seconds" in evaluation:
         return float(evaluation["training_seconds"])
@@ -335,7 +371,7 @@ def _training_seconds(run: dict[str, Any], evaluation: dict[str, Any]) -> float:
 def reproducing_command(run: dict[str, Any], seeds: Iterable[int]) -> str:
     """The `hcp-bench run` line for each seed (N in the seeds listed), with the protocol's
     settings where they differ from the preset's and the config's `--set` changes."""
-    from hcp_bench.runner.train import PROTOCOLS
+    from hcp_bench.runner.plan import PROTOCOLS
 
     budget = run.get("budget", {})
     parts = ["hcp-bench run", f"--algo {run['algorithm']}", f"--split {run['split']}", f"--task {run['task']}"]

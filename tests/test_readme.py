@@ -142,4 +142,13 @@ def test_ci_and_the_readmes_test_command_install_the_example_plug_in():
     ci = (README.parent / ".ci" / "run").read_text().splitlines()
     assert any(line.startswith("pip install") and "-e examples/plugin_sb3" in line for line in ci)
     test_command = next(line for line in README.read_text().splitlines() if line.endswith("python -m pytest -q"))
-    assert "pip install -e '.[test]' -e examples/plugin_sb3 &&" in test_command
+    assert "pip install -e '.[test]' -e examples/plugin_sb3 -e examples/plugin_minimal &&" in test_command
+    assert any(line.startswith("pip install") and "-e examples/plugin_minimal" in line for line in ci)
+
+
+def test_the_readmes_minimal_plug_in_is_the_one_ci_installs():
+    """The README's "Write your own algorithm" shows the package's two files as they are."""
+    text = README.read_text()
+    plugin = README.parent / "examples" / "plugin_minimal"
+    assert f"```python\n{(plugin / 'hcp_minimal_plugin.py').read_text().rstrip()}\n```" in text
+    assert f"```toml\n{(plugin / 'pyproject.toml').read_text().rstrip()}\n```" in text

@@ -150,6 +150,7 @@ def finding_sections(plan, boards: Path) -> list[dict[str, Any]]:
                     "why": why,
                     "source": _source(plan, finding, split),
                     "records": sorted({r for row in ours.values() for r in row["record"].split() if r != "-"}),
+                    "zero_shot": set.intersection(*(set(c.zero_shot) for c in split_cells)),
                 }
             )
     return sections
@@ -206,6 +207,44 @@ def _cell(value) -> str:
     return value.text()
 
 
+FIGURES = "results"
+"""The folder beside the page that holds its figures (`docs/results/`)."""
+
+
+def figure_names(section: dict[str, Any]) -> list[tuple[str, str]]:
+    """(file name, caption) of the figures a section with records shows: the validation curves,
+    the zero-shot curves on the held-out pool, and the final test's bars per robot type."""
+    if not section.get("records"):
+        return []
+    stem = section["split"].replace(" (", "-").rstrip(")")
+    held = next((entry["pool"] for entry in section["table"] if entry["held_out"]), None)
+    names = [(f"{stem}-validation.png", "validation success as it trained, mean and band over seeds")]
+    if held is not None and held in section.get("zero_shot", ()):  # scored as it trained
+        names.append((f"{stem}-zero-shot.png", f"zero-shot success on {held} as it trained"))
+    names.append((f"{stem}-pools.png", "the final test per pool (robot type), mean +- std over trials"))
+    return names
+
+
+def draw_figures(section: dict[str, Any], boards: Path, folder: Path) -> list[Path]:
+    """Draws `figure_names(section)` into `folder` from the records (`hcp-bench plot`'s figures)."""
+    from hcp_bench import plots
+
+    split = section["split"].split(" (")[0]
+    records = Path(boards) / "records"
+    drawn = []
+    for name, _ in figure_names(section):
+        folder.mkdir(parents=True, exist_ok=True)
+        out = folder / name
+        if name.endswith("-validation.png"):
+            drawn.append(plots.learning_curves(records, split, out))
+        elif name.endswith("-zero-shot.png"):
+            held = next(entry["pool"] for entry in section["table"] if entry["held_out"])
+            drawn.append(plots.learning_curves(records, split, out, pool=held))
+        else:
+            drawn.append(plots.zero_shot(records, split, out))
+    return drawn
+
+
 def render_page(plan, boards: Path) -> str:
     sections = finding_sections(plan, boards)
     lines = [
@@ -245,6 +284,8 @@ def render_page(plan, boards: Path) -> str:
             lines += ["", _tool_pose_answer(s)]
         if s.get("records"):
             lines += ["", "Records: " + ", ".join(f"`leaderboards/{r}`" for r in s["records"]) + "."]
+            for name, caption in figure_names(s):
+                lines += ["", f"![{s['split']}: {caption}]({FIGURES}/{name})"]
     return "\n".join(lines) + "\n"
 
 
@@ -285,9 +326,12 @@ def with_readme_table(readme: str, table: str) -> str:
 
 
 def write_report(plan, boards: Path, page: Path, readme: Path | None) -> list[Path]:
-    """Writes the page (and the README's table); the files written."""
+    """Writes the page, its figures (beside it, in `results/`) and the README's table; the
+    files written."""
     written = [Path(page)]
     Path(page).write_text(render_page(plan, boards))
+    for section in finding_sections(plan, boards):
+        written += draw_figures(section, boards, Path(page).parent / FIGURES)
     if readme is not None:
         Path(readme).write_text(with_readme_table(Path(readme).read_text(), readme_table(plan, boards)))
         written.append(Path(readme))

@@ -86,3 +86,31 @@ def test_the_readme_table_replaces_only_its_section():
     assert with_readme_table(readme, "new") == f"# Title\n\n## Results\n{README_START}\nnew\n{README_END}\n\n## Next\n"
     with pytest.raises(ValueError, match="no <!-- results:start -->"):
         with_readme_table("# no markers", "new")
+
+
+def test_a_section_with_records_draws_its_curves_and_bars(tmp_path):
+    from hcp_bench.algorithms import Budget
+    from hcp_bench.leaderboard.build import build
+    from hcp_bench.leaderboard.report import write_report
+    from hcp_bench.runner import RunRequest, run_training
+    from hcp_bench.runner.plan import PROTOCOLS
+    from hcp_bench.runner.records import publish_record
+
+    protocol = PROTOCOLS["smoke"].with_changes(zero_shot_pools=("test:E",))
+    request = RunRequest(
+        algorithm="hcp-e", split="reacher-E", budget=Budget(episodes=5), out=tmp_path / "runs", protocol=protocol
+    )
+    boards = tmp_path / "boards"
+    publish_record(run_training(request, report=lambda line: None), boards)
+    build(boards / "records", boards, report=lambda line: None)
+    (tmp_path / "plan.toml").write_text(
+        PLAN.replace("episodes = 4000", 'episodes = 5\npreset = "smoke"\nzero_shot = ["test:E"]')
+    )
+    page = tmp_path / "docs" / "results.md"
+    page.parent.mkdir()
+    written = write_report(load_plan(tmp_path / "plan.toml"), boards, page, None)
+    names = sorted(path.name for path in written[1:])
+    assert names == ["reacher-E-pools.png", "reacher-E-validation.png", "reacher-E-zero-shot.png"]
+    assert all(path.stat().st_size > 0 for path in written)
+    text = page.read_text()
+    assert "(results/reacher-E-zero-shot.png)" in text and "records/reacher/hcp-e-reacher-E-seed0-e5" in text

@@ -126,7 +126,8 @@ def _start(cell: Cell, plan: Plan, boards: Path, runs: Path, deadline: float) ->
         str(deadline),
     ]
     with log.open("a") as stream:
-        return subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env={**os.environ})
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}  # its log as it goes
+        return subprocess.Popen(command, stdout=stream, stderr=subprocess.STDOUT, env=env)
 
 
 STOPPED = 3

@@ -109,3 +109,30 @@ def test_two_workers_go_through_the_plan_and_a_failing_cell_does_not_stop_the_ot
     }
     again = run_campaign(plan, boards, runs, workers=2, hours=1.0, report=lines.append, poll_seconds=0.2)
     assert list(again) == ["ddpg-her-hopper-seed0"]  # the recorded cells are not run again
+
+
+def test_a_finetune_cell_fine_tunes_the_record_whose_held_out_pool_scored_lowest(tiny):
+    import json
+
+    plan, boards, runs = tiny
+    plan.path.write_text(
+        PLAN
+        + """
+[[cells]]
+finding = "zero-shot"
+kind = "finetune"
+record_of = { finding = ["zero-shot"], algorithm = "hcp-e" }
+algorithms = ["hcp-e"]
+seeds = [0]
+episodes = 2
+"""
+    )
+    plan = load_plan(plan.path)
+    finetune = plan.cell("finetune-hcp-e-seed0")
+    assert cell_state(finetune, plan, boards, runs).state == TO_DO
+    assert run_cell(plan.cell("hcp-e-reacher-E-seed0"), plan, boards, runs)
+    assert run_cell(finetune, plan, boards, runs)
+    assert cell_state(finetune, plan, boards, runs).state == RECORDED
+    result = json.loads((boards / "results" / "finetune-hcp-e-seed0.json").read_text())
+    assert result["pool"] == "test:E" and set(result["arms"]) == {"pretrained", "scratch"}
+    assert [episodes for episodes, _ in result["arms"]["scratch"]["curve"]] == [0, 1, 2]

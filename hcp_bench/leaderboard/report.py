@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hcp_bench.leaderboard.build import read_rows
+from hcp_bench.leaderboard.build import iqm_interval, read_rows
 
 VERDICT_RULE = (
     "A finding is **reproduced** where the method it is about reaches the paper's figure within "
@@ -121,8 +121,7 @@ def finding_sections(plan, boards: Path) -> list[dict[str, Any]]:
         cells = [c for c in plan.cells if c.finding == finding.id]
         settings = list(dict.fromkeys((c.split, split_task(c.split, c.task)) for c in cells if c.kind == "train"))
         if not settings:
-            sections.append({"finding": finding, "split": None, "table": [], "verdict": "not yet run",
-                             "why": "its cells read other cells' records, which are not recorded yet"})  # fmt: skip
+            sections.append(_result_section(plan, finding, cells, boards, rows))
             continue
         several = len({split for split, _ in settings}) < len(settings)  # a split's two tasks
         for split, task in settings:
@@ -154,6 +153,56 @@ def finding_sections(plan, boards: Path) -> list[dict[str, Any]]:
                 }
             )
     return sections
+
+
+def _result_section(plan, finding, cells, boards: Path, rows) -> dict[str, Any]:
+    """A finding whose cells read records (eval, finetune): its table from their result files."""
+    import json
+
+    results = {}
+    for cell in cells:
+        path = Path(boards) / "results" / f"{cell.id}.json"
+        if path.is_file():
+            results[cell.id] = json.loads(path.read_text())
+    section = {"finding": finding, "split": None, "table": [], "methods": [], "results": results}
+    if len(results) < len(cells):
+        missing = len(cells) - len(results)
+        return {**section, "verdict": "not yet run", "why": f"{missing} of its {len(cells)} cells have no result yet"}
+    kinds = {cell.kind for cell in cells}
+    if kinds == {"eval"}:
+        return _eval_section(plan, finding, cells, results, rows, section)
+    if kinds == {"finetune"}:
+        arms = next(iter(results.values()))["arms"]
+        tuned, scratch = (arms[arm]["episodes_to_target"] for arm in ("pretrained", "scratch"))
+        claim = tuned is not None and (scratch is None or tuned < scratch)
+        why = f"to 80 %: fine-tuned {tuned or 'not reached'}, from scratch {scratch or 'not reached'} episodes"
+        return {**section, "verdict": "reproduced" if claim else "not reproduced", "why": why}
+    return {**section, "verdict": "not yet run", "why": f"no report for cells of kind {sorted(kinds)}"}
+
+
+def _eval_section(plan, finding, cells, results, rows, section) -> dict[str, Any]:
+    """Each pool: the paper's figure, ours over the seeds' records (mean +- std of every trial),
+    and the oracle on the same robots."""
+    import numpy as np
+
+    split, task = cells[0].split, next(iter(results.values()))["task"]
+    paper = _paper(plan, finding, split)
+    oracle = _oracle(rows, split, task)
+    by_pool: dict[str, list[float]] = {}
+    for result in results.values():
+        for pool in result["results"]:
+            by_pool.setdefault(pool["pool"], []).append([trial["score"] for trial in pool["trials"]])
+    method = cells[0].algorithm
+    table = []
+    for pool, seeds in by_pool.items():
+        trials = [score for seed in seeds for score in seed]
+        iqm, low, high = iqm_interval([float(np.mean(seed)) for seed in seeds])
+        figure = Figure(float(np.mean(trials)), float(np.std(trials)), len(seeds), iqm, low, high)
+        entry = {"pool": pool, "held_out": False, "oracle": oracle.get(pool), "ours": {method: figure}}
+        entry["paper"] = {m: paper.get(m, {}).get(pool) for m in paper}
+        table.append(entry)
+    verdict, why = _verdict(finding.id, [method], table, paper)
+    return {**section, "split": split, "methods": [method], "table": table, "verdict": verdict, "why": why}
 
 
 def _verdict(finding: str, methods, table, paper) -> tuple[str, str]:
@@ -229,6 +278,8 @@ def draw_figures(section: dict[str, Any], boards: Path, folder: Path) -> list[Pa
     """Draws `figure_names(section)` into `folder` from the records (`hcp-bench plot`'s figures)."""
     from hcp_bench import plots
 
+    if not figure_names(section):
+        return []
     split = section["split"].split(" (")[0]
     records = Path(boards) / "records"
     drawn = []

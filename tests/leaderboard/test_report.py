@@ -114,3 +114,45 @@ def test_a_section_with_records_draws_its_curves_and_bars(tmp_path):
     assert all(path.stat().st_size > 0 for path in written)
     text = page.read_text()
     assert "(results/reacher-E-zero-shot.png)" in text and "records/reacher/hcp-e-reacher-E-seed0-e5" in text
+
+
+def test_an_evaluation_finding_reads_its_cells_result_files(tmp_path):
+    import json
+
+    (tmp_path / "plan.toml").write_text(
+        PLAN
+        + """
+[[finding]]
+id = "new-robots"
+title = "New robots"
+claim = "it drives them"
+paper = "fig"
+
+[[cells]]
+finding = "new-robots"
+kind = "eval"
+record_of = { finding = "zero-shot-reacher", algorithm = "hcp-e" }
+split = "novel"
+task = "peg-fixed"
+algorithms = ["hcp-e"]
+seeds = [0, 1]
+test = ["test:J"]
+
+[paper.fig]
+source = "a figure"
+hcp-e = { "test:J" = [86.3, 4.4] }
+"""
+    )
+    plan = load_plan(tmp_path / "plan.toml")
+    results = tmp_path / "results"
+    results.mkdir()
+    page = render_page(plan, tmp_path)
+    assert "| New robots | - | not yet run | 2 of its 2 cells have no result yet |" in page
+    for seed, score in ((0, 0.8), (1, 0.9)):
+        trials = [{"score": score, "robots": ["J-test-0000"]}] * 10
+        data = {"task": "peg-fixed", "results": [{"pool": "test:J", "trials": trials}]}
+        (results / f"eval-hcp-e-novel-peg-fixed-seed{seed}.json").write_text(json.dumps(data))
+    page = render_page(plan, tmp_path)
+    assert "| New robots | novel | reproduced |" in page
+    assert "| test:J | 86.3 +- 4.4 | 85.0 +- 5.0 (1 seed: no interval) |" not in page  # two seeds' records
+    assert "| test:J | 86.3 +- 4.4 | 85.0 +- 5.0" in page

@@ -38,6 +38,8 @@ GROUP_FIELDS = {
     "pool",
     "adapt_modes",
     "adapt_episodes",
+    "adapt_trials",
+    "adapt_robots",
 }
 
 
@@ -74,6 +76,10 @@ class Cell:
     pool: str | None = None
     adapt_modes: tuple[str, ...] = ()
     adapt_episodes: int | None = None
+    """An adapt cell: the modes (`embedding`, `all`), the episodes per new robot, and how many
+    robots it adapts to and tests, as trials x robots of the split's held-out pool."""
+    adapt_trials: int = 1
+    adapt_robots: int = 100
 
     @property
     def id(self) -> str:
@@ -156,6 +162,8 @@ def _expand(group: dict[str, Any], where: str, findings: set[str]) -> list[Cell]
         "pool": group.get("pool"),
         "adapt_modes": tuple(group.get("adapt_modes", ())),
         "adapt_episodes": group.get("adapt_episodes"),
+        "adapt_trials": int(group.get("adapt_trials", 1)),
+        "adapt_robots": int(group.get("adapt_robots", 100)),
     }
     return [
         Cell(algorithm=algorithm, seed=int(seed), **common)

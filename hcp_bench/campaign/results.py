@@ -2,6 +2,10 @@
 
 - `eval`: the record's policy on other pools (another split of the same family), the paper's
   protocol: the pools' results.
+- `adapt`: a learned-embedding record (HCP-I) on new robots, scored as it is (the mean vector)
+  and after `adapt` in each of the cell's modes (the embedding only, or everything), each on
+  `adapt_trials` x `adapt_robots` robots of the split's held-out pool: adapting costs
+  `adapt_episodes` episodes a robot, so the cell says how many robots it used.
 - `finetune`: of the records it reads (one per finding), the one whose held-out pool scored
   lowest, fine-tuned on that pool beside a from-scratch run of the same budget
   (`hcp-bench finetune`): each arm's curve and the episodes it took to reach `TARGET` (or the
@@ -29,6 +33,8 @@ def run_result_cell(
         return _eval_cell(cell, sources, deadline)
     if cell.kind == "finetune":
         return _finetune_cell(cell, sources, runs)
+    if cell.kind == "adapt":
+        return _adapt_cell(cell, sources)
     raise CellNotRunnable(f"{cell.id}: campaign cells of kind {cell.kind!r} are not implemented yet")
 
 
@@ -108,4 +114,36 @@ def _finetune_cell(cell: Cell, sources: list[Path], runs: Path) -> dict[str, Any
         "zero_shot": zero_shot,
         "target": TARGET,
         "arms": arms,
+    }
+
+
+def _adapt_cell(cell: Cell, sources: list[Path]) -> dict[str, Any]:
+    from hcp_bench.robots.splits import load_split
+    from hcp_bench.runner.evaluation import evaluate_pool, trial_robots
+    from hcp_bench.runner.plan import split_task
+    from hcp_bench.runner.records import MANIFEST, load_record, sha256_of
+
+    if len(sources) != 1:
+        raise CellNotRunnable(f"{cell.id}: expected one record to adapt, found {len(sources)}")
+    (record,) = sources
+    split = load_split(cell.split)
+    pool, task = next(iter(split.test)), split_task(cell.split, cell.task)
+    trials, robots = cell.adapt_trials, cell.adapt_robots
+    ids = [robot for block in trial_robots(split, pool, trials, robots) for robot in block]
+    scored = {}
+    for mode in ("none", *cell.adapt_modes):
+        algorithm, _ = load_record(record)
+        if mode != "none":
+            algorithm.adapt(ids, cell.adapt_episodes or 10, mode)
+        scored[mode] = evaluate_pool(algorithm, cell.split, pool, task, trials=trials, robots=robots).to_dict()
+        print(f"{cell.id}: {mode}: {scored[mode]['trials'][0]['score']:.1f}", flush=True)
+    return {
+        "cell": cell.id,
+        "kind": cell.kind,
+        "record": str(record),
+        "record_sha256": sha256_of(record / MANIFEST),
+        "pool": pool,
+        "task": task,
+        "adapt_episodes": cell.adapt_episodes or 10,
+        "results": scored,
     }

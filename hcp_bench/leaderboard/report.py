@@ -150,9 +150,21 @@ def finding_sections(plan, boards: Path) -> list[dict[str, Any]]:
                     "source": _source(plan, finding, split),
                     "records": sorted({r for row in ours.values() for r in row["record"].split() if r != "-"}),
                     "zero_shot": set.intersection(*(set(c.zero_shot) for c in split_cells)),
+                    "adapted": _adapted(cells, boards),
                 }
             )
     return sections
+
+
+def _adapted(cells, boards: Path) -> list[tuple[str, dict[str, Any] | None]]:
+    """(cell id, its result or None) of the finding's adapt cells."""
+    import json
+
+    found = []
+    for cell in (c for c in cells if c.kind == "adapt"):
+        path = Path(boards) / "results" / f"{cell.id}.json"
+        found.append((cell.id, json.loads(path.read_text()) if path.is_file() else None))
+    return found
 
 
 def _result_section(plan, finding, cells, boards: Path, rows) -> dict[str, Any]:
@@ -331,6 +343,15 @@ def render_page(plan, boards: Path) -> str:
             cells = [pool, *(_cell(entry["paper"][m]) for m in paper_methods)]
             cells += [_cell(entry["ours"][m]) for m in methods] + [_cell(entry["oracle"])]
             lines.append("| " + " | ".join(cells) + " |")
+        for cell_id, result in s.get("adapted", ()):
+            if result is None:
+                lines += ["", f"`{cell_id}`: not yet run."]
+                continue
+            scores = {mode: r["trials"][0]["score"] for mode, r in result["results"].items()}
+            robots = len(next(iter(result["results"].values()))["trials"][0]["robots"])
+            text = ", ".join(f"{mode} {score:.1f}" for mode, score in scores.items())
+            lines += ["", f"`{cell_id}` on {robots} robots of {result['pool']}, "
+                      f"{result['adapt_episodes']} adapting episodes a robot: {text}."]  # fmt: skip
         if {"hcp-e", "ddpg-her-tool"} <= set(methods):
             lines += ["", _tool_pose_answer(s)]
         if s.get("records"):

@@ -136,3 +136,44 @@ episodes = 2
     result = json.loads((boards / "results" / "finetune-hcp-e-seed0.json").read_text())
     assert result["pool"] == "test:E" and set(result["arms"]) == {"pretrained", "scratch"}
     assert [episodes for episodes, _ in result["arms"]["scratch"]["curve"]] == [0, 1, 2]
+
+
+def test_an_adapt_cell_scores_a_learned_embedding_as_it_is_and_after_adapting(tmp_path):
+    import json
+
+    plan_path = tmp_path / "plan.toml"
+    plan_path.write_text(
+        """
+[[finding]]
+id = "hopper"
+title = "Hoppers"
+claim = "c"
+paper = "none"
+
+[[cells]]
+finding = "hopper"
+split = "hopper"
+algorithms = ["hcp-i-ppo"]
+seeds = [0]
+preset = "smoke"
+steps = 512
+
+[[cells]]
+finding = "hopper"
+kind = "adapt"
+record_of = { finding = "hopper", algorithm = "hcp-i-ppo" }
+split = "hopper"
+algorithms = ["hcp-i-ppo"]
+seeds = [0]
+adapt_modes = ["embedding"]
+adapt_episodes = 1
+adapt_robots = 2
+"""
+    )
+    plan, boards, runs = load_plan(plan_path), tmp_path / "boards", tmp_path / "runs"
+    assert run_cell(plan.cell("hcp-i-ppo-hopper-seed0"), plan, boards, runs)
+    adapt = plan.cell("adapt-hcp-i-ppo-hopper-seed0")
+    assert run_cell(adapt, plan, boards, runs) and cell_state(adapt, plan, boards, runs).state == RECORDED
+    result = json.loads((boards / "results" / f"{adapt.id}.json").read_text())
+    assert set(result["results"]) == {"none", "embedding"} and result["pool"] == "test:hopper"
+    assert [len(r["trials"][0]["robots"]) for r in result["results"].values()] == [2, 2]

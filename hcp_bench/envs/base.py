@@ -4,6 +4,10 @@ A reset whose forced robot is unknown or of the wrong family raises a ValueError
 changes anything: the env stays exactly as it was (same robot, state and random generator).
 A reset that fails later leaves the env refusing to step until a reset succeeds. An env that
 is dropped without `close()` disconnects its client when it is garbage-collected.
+
+`close()` disconnects the client (again: nothing). A closed env refuses to step or render, but
+`reset()` reopens it, as Gymnasium's own envs allow: a new client with the task's scene built
+again (`_build_scene`), after which the env behaves as a new one.
 """
 
 from __future__ import annotations
@@ -20,13 +24,23 @@ from hcp_bench.envs.robot_pool import RobotPool, check_family, make_pool
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.loading import LoadedRobot, connect, load_robot
-from hcp_bench.sim.render import Camera, arm_scene_camera, camera_changes, camera_image, changed_camera, image_size
+from hcp_bench.sim.render import (
+    Camera,
+    Sphere,
+    arm_scene_camera,
+    camera_changes,
+    camera_image,
+    changed_camera,
+    image_size,
+)
 from hcp_bench.sim.settings import PhysicsSettings
 
 RENDER_WIDTH = 320
 """Default width (pixels) of the frames `render()` returns."""
 RENDER_HEIGHT = 240
 """Default height (pixels) of the frames `render()` returns."""
+CLOSED = "the env is closed"
+"""How the refusals of a closed env's `step` and `render` begin."""
 
 
 class RobotEnv(gymnasium.Env):
@@ -66,12 +80,28 @@ class RobotEnv(gymnasium.Env):
         self.render_width, self.render_height = image_size(width, height)
         self.physics = physics or self.default_physics
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.physics.control_period)}
+        self.client_id: int | None = None
+        """The env's PyBullet client; None while the env is closed."""
+        self.robot: LoadedRobot | None = None
+        self._open()
+        self._cannot_step: str | None = "call reset() before step()"
+        """Why `step` is refused; None once a reset has succeeded."""
+
+    def _open(self) -> None:
+        """Connects a new client and builds the task's scene in it; the finalizer follows it."""
         self.client_id = connect(self.physics)
         self._disconnect = weakref.finalize(self, _disconnect, self.client_id)
         """Disconnects the client once: at `close()`, or when the env is garbage-collected."""
-        self.robot: LoadedRobot | None = None
-        self._cannot_step: str | None = "call reset() before step()"
-        """Why `step` is refused; None once a reset has succeeded."""
+        self.robot = None
+        try:
+            self._build_scene()
+        except BaseException:
+            self.close()
+            raise
+
+    def _build_scene(self) -> None:
+        """Adds the task's fixed bodies (a floor, a table) to the new client and forgets what the
+        env held of an earlier one (markers); at construction, and when a reset reopens the env."""
 
     # -- robots ---------------------------------------------------------------------------
     @property
@@ -117,11 +147,12 @@ class RobotEnv(gymnasium.Env):
         """Draws a robot from the pool (or takes `options["robot"]`), loads it and starts an episode.
 
         A forced robot that is unknown or wrong for the env raises a ValueError before anything
-        changes. A failure after that leaves `step` refused until a reset succeeds.
+        changes. A failure after that leaves `step` refused until a reset succeeds. A closed env
+        is reopened (`_open`).
         """
-        if self.client_id is None:
-            raise RuntimeError("the env is closed; make a new one")
         forced = self._forced_robot(options)
+        if self.client_id is None:
+            self._open()
         super().reset(seed=seed)
         self._cannot_step = "the last reset did not finish; call reset() again before step()"
         try:
@@ -157,7 +188,7 @@ class RobotEnv(gymnasium.Env):
         if self.render_mode != "rgb_array":
             return None
         if self.client_id is None:
-            raise RuntimeError("the env is closed; make a new one")
+            raise RuntimeError(f"{CLOSED}; call reset() to reopen it before render()")
         self._place_render_markers()
         return camera_image(self.client_id, self.render_camera(), self.render_width, self.render_height)
 
@@ -170,18 +201,24 @@ class RobotEnv(gymnasium.Env):
         """Creates (at the first frame) and places the scene's visual-only markers, if any."""
 
     def _camera(self) -> Camera:
-        """The env's own view (`render_camera` applies the `camera` option to it). By default the
-        whole reach of the bank's arms, from the side and above (`arm_scene_camera`)."""
-        return arm_scene_camera(self.render_width, self.render_height)
+        """The env's own view (`render_camera` applies the `camera` option to it). By default, from
+        the side and above, the current arm's whole reach and what `_framed_objects` adds
+        (`arm_scene_camera`); before the first reset, the reach of every arm of the bank."""
+        spec = None if self.robot is None else self.robot.spec
+        return arm_scene_camera(self.render_width, self.render_height, spec, self.tool, self._framed_objects())
+
+    def _framed_objects(self) -> list[Sphere]:
+        """Spheres around the task's objects that the default view holds besides the arm."""
+        return []
 
     def close(self) -> None:
-        """Disconnects the env's client; closing again does nothing."""
+        """Disconnects the env's client; closing again does nothing, and `reset()` reopens the env."""
         disconnect = getattr(self, "_disconnect", None)
         if disconnect is not None:
             disconnect()
         self.client_id = None
         self.robot = None
-        self._cannot_step = "the env is closed"
+        self._cannot_step = f"{CLOSED}; call reset() to reopen it before step()"
         super().close()
 
 

@@ -12,6 +12,7 @@ time limit); `mode="eval"` ends an episode at the first success.
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -54,11 +55,23 @@ class GoalEnv(RobotEnv):
         physics: PhysicsSettings | None = None,
         width: int = RENDER_WIDTH,
         height: int = RENDER_HEIGHT,
+        camera: Mapping[str, Any] | None = None,
     ) -> None:
+        """`mode` "train" or "eval" (an episode ends at the first success); the other arguments
+        as `RobotEnv`'s: `split`, `pool`, `robot`, `render_mode`, `physics`, `width`, `height`
+        and `camera` (a dict of some of `target`, `distance`, `yaw`, `pitch` in place of the
+        default view's; `render_camera()` gives the view in use)."""
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {list(MODES)}, got {mode!r}")
         super().__init__(
-            split=split, pool=pool, robot=robot, render_mode=render_mode, physics=physics, width=width, height=height
+            split=split,
+            pool=pool,
+            robot=robot,
+            render_mode=render_mode,
+            physics=physics,
+            width=width,
+            height=height,
+            camera=camera,
         )
         self.mode = mode
         self.action_space = spaces.Box(-1.0, 1.0, (MAX_JOINTS,), dtype=np.float32)
@@ -158,6 +171,10 @@ class GoalEnv(RobotEnv):
 
     # -- rendering ------------------------------------------------------------------------
     _goal_marker: int | None = None
+
+    def _build_scene(self) -> None:
+        super()._build_scene()
+        self._goal_marker = None  # made at the first frame in this client
 
     def _place_render_markers(self) -> None:
         """The goal as a green sphere of radius SUCCESS_DISTANCE (visual only: physics ignores it)."""

@@ -45,11 +45,18 @@ class HopperEnv(RobotEnv):
     default_physics = PhysicsSettings(substeps=4)
 
     def __init__(self, *args, **kwargs) -> None:
-        """Arguments as `RobotEnv`'s: `split`, `pool`, `robot`, `render_mode`, `physics`, `width`, `height`."""
+        """Arguments as `RobotEnv`'s: `split`, `pool`, `robot`, `render_mode`, `physics`, `width`,
+        `height` and `camera` (a dict of some of `target`, `distance`, `yaw`, `pitch` in place of
+        the default view's, which follows the hopper along x unless `target` fixes it;
+        `render_camera()` gives the view in use)."""
         super().__init__(*args, **kwargs)
         self.action_space = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
         high = np.r_[np.full(5, np.inf), np.full(6, VELOCITY_CLIP)]
         self.observation_space = spaces.Box(-high, high, dtype=np.float64)
+
+    def _build_scene(self) -> None:
+        """The floor."""
+        super()._build_scene()
         plane = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=self.client_id)
         self.floor_id = pybullet.createMultiBody(0.0, plane, physicsClientId=self.client_id)
         pybullet.changeDynamics(self.floor_id, -1, lateralFriction=FLOOR_FRICTION, physicsClientId=self.client_id)

@@ -7,23 +7,21 @@ horizontal, fully extended pose). `hole="random"` moves the table within a 0.2 m
 on the fixed position, at every reset.
 
 Frames (`render_mode="rgb_array"`, `width` x `height` pixels, 320 x 240 by default) show the arm,
-the peg and the hole (dark) from the side and above, far enough back that every joint and the
-peg of every arm of the bank, in any pose, stay in the frame (`arm_scene_camera`). A closer or
-other view: `camera=dict(target=..., distance=..., yaw=..., pitch=...)`, any of the four, e.g.
-`camera=dict(target=(0.6, 0.0, 0.05), distance=1.0)` for the hole up close.
+the peg and the hole (dark) from the side and above, framing the current arm's reach and the
+hole: every joint and the peg's bottom, in any pose, stay in the frame, which a stretched-out arm
+fills (`arm_scene_camera`). A closer or other view: `camera=dict(target=..., distance=...,
+yaw=..., pitch=...)`, any of the four, e.g. `camera=dict(target=(0.6, 0.0, 0.05), distance=1.0)`
+for the hole up close.
 """
 
 from __future__ import annotations
-
-from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
 from hcp_bench.definition import HOLE_DEPTH, HOLE_SIZE, RANDOM_HOLE_RANGE, TABLE_CENTRE, TABLE_TOP, TARGET_DEPTH
 from hcp_bench.envs.goal_env import GoalEnv
 from hcp_bench.sim.bullet import pybullet
-from hcp_bench.sim.render import add_visual_boxes, camera_changes, move_body
+from hcp_bench.sim.render import Sphere, add_visual_boxes, move_body
 from hcp_bench.sim.robot_model import RobotModel
 
 TABLE_SIZE = 0.8
@@ -35,23 +33,25 @@ RIM_WIDTH = 0.01
 
 
 class PegInsertionEnv(GoalEnv):
-    """Arguments as `GoalEnv`'s, and `hole` ("fixed" or "random") and `camera`: a dict of some of
-    `target` (3 numbers, m: the point looked at), `distance` (m), `yaw` and `pitch` (degrees,
-    PyBullet's), each in place of the default view's (`render_camera()` gives the view in use)."""
+    """Arguments as `GoalEnv`'s (`camera` among them), and `hole`: "fixed" or "random"."""
 
     tool = "peg"
 
-    def __init__(self, *args, hole: str = "fixed", camera: Mapping[str, Any] | None = None, **kwargs) -> None:
+    def __init__(self, *args, hole: str = "fixed", **kwargs) -> None:
         if hole not in HOLES:
             raise ValueError(f"hole: expected one of {list(HOLES)}, got {hole!r}")
-        changes = camera_changes(camera)
         self.hole = hole
         self.task = f"peg-{hole}"
         self.default_split = f"peg-{hole}-E"
         super().__init__(*args, **kwargs)
-        self.camera_changes = changes  # GoalEnv does not pass `camera` on to RobotEnv
+
+    def _build_scene(self) -> None:
+        """The table, at its fixed place until a reset moves it; the hole's lining is made at the
+        first frame."""
+        super()._build_scene()
         self.table_id = _build_table(self.client_id)
         self.table_offset = np.zeros(3)
+        self._hole_marker = None
 
     def _arrange_scene(self) -> None:
         if self.hole == "random":
@@ -73,6 +73,12 @@ class PegInsertionEnv(GoalEnv):
 
     # -- rendering ------------------------------------------------------------------------
     _hole_marker: int | None = None
+
+    def _framed_objects(self) -> list[Sphere]:
+        """The hole, mouth to floor, where the table is now."""
+        half_diagonal = np.linalg.norm([HOLE_SIZE / 2, HOLE_SIZE / 2, HOLE_DEPTH / 2])
+        centre = self.hole_centre - np.array([0.0, 0.0, HOLE_DEPTH / 2])
+        return [Sphere(tuple(centre.tolist()), float(half_diagonal))]
 
     def _place_render_markers(self) -> None:
         """The goal (`GoalEnv`'s) and the hole's walls, floor and rim, dark (visual only)."""

@@ -12,15 +12,17 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
+import pinocchio
 
 from hcp_bench.robots.hopper_geometry import standing_height
 from hcp_bench.robots.spec import RobotSpec
 from hcp_bench.robots.types import HOPPER_JOINTS, MANIPULATOR_JOINTS, robot_type
 from hcp_bench.sim.bullet import pybullet
 from hcp_bench.sim.loading import LoadedRobot, connect, load_robot
+from hcp_bench.sim.model import pinocchio_model
 
 Camera = tuple[tuple[float, float, float], float, float, float]
 """(target, distance, yaw, pitch): PyBullet's `computeViewMatrixFromYawPitchRoll` in degrees."""
@@ -62,9 +64,24 @@ ARM_CENTRE = (0.0, 0.0, 0.08)
 """World position (m) of the first joint (j0) of the bank's arms; the Fetch-like's is 0.18 m higher."""
 ARM_REACH = 1.9
 """m: no joint of a bank arm, nor its tool's `poi` (the peg's bottom, the gripper's centre), gets
-farther than this from ARM_CENTRE, whatever its pose: no more than the sum of the offsets from
-j0 to `poi`, which is 1.88 m for the longest arm (I-val-0075, with the peg) and less for every
-other arm of the bank (a sweep over all of them)."""
+farther than this from ARM_CENTRE, whatever its pose: its own reach (`arm_reach`) plus its j0's
+offset from ARM_CENTRE is 1.88 m for the longest arm (I-val-0075, with the peg) and less for every
+other arm of the bank (a sweep over all of them). The view of an arm env before its first reset."""
+LINK_MARGIN = 0.07
+"""m added to an arm's reach in its view: the links' radius (0.068 m at most, the base's), so that
+the surface of an arm stretched out stays in the frame too."""
+DEFAULT_YAW = 30.0
+"""Degrees (PyBullet's): the side the default views of the arm scenes look from."""
+DEFAULT_PITCH = -30.0
+"""Degrees (PyBullet's): the default views of the arm scenes look down at this angle."""
+
+
+class Sphere(NamedTuple):
+    """A ball of space that a view holds: `centre` (m, world) and `radius` (m)."""
+
+    centre: tuple[float, float, float]
+    radius: float
+
 
 CAMERA_KEYS = ("target", "distance", "yaw", "pitch")
 """What a camera option may set: `target` (3 numbers, m: the point looked at), `distance` (m, from
@@ -87,11 +104,69 @@ def framing_distance(radius: float, width: int, height: int) -> float:
     return radius / math.sin(min(half_vertical, half_horizontal))
 
 
-def arm_scene_camera(width: int, height: int, yaw: float = 30.0, pitch: float = -30.0) -> Camera:
-    """A camera that fits the sphere of ARM_REACH around ARM_CENTRE into a `width` x `height`
-    frame, seen from (`yaw`, `pitch`): every joint and the tool's `poi` of every bank arm, in any
-    pose, and whatever stands within that reach (the peg task's table), are in the frame."""
-    return ARM_CENTRE, framing_distance(ARM_REACH, width, height), yaw, pitch
+def arm_reach(spec: RobotSpec, tool: str = "gripper") -> Sphere:
+    """The ball that every joint of the arm (removed ones too), its tool's `poi` and every other
+    frame of its chain stay in, whatever the pose: centred on its first joint (j0, which never
+    moves), of radius the largest, over those frames, of the sum of the offsets from joint to
+    joint of the chain from j0 to the frame's link plus the frame's offset from that link's joint.
+    A joint turns about its own origin, so none of these lengths changes with the pose: they are
+    read at q = 0 from the robot's Pinocchio model (its joints are the actuated ones)."""
+    model = pinocchio_model(spec, tool)
+    data = model.createData()
+    pinocchio.framesForwardKinematics(model, data, pinocchio.neutral(model))
+    origins = [placement.translation for placement in data.oMi]
+    centre = origins[1]  # j0: the first joint, actuated in every type
+    along = np.zeros(model.njoints)  # the offsets summed from j0 to each joint
+    for joint in range(2, model.njoints):
+        parent = model.parents[joint]
+        along[joint] = along[parent] + np.linalg.norm(origins[joint] - origins[parent])
+    radius = 0.0
+    for frame, placement in zip(model.frames, data.oMf):
+        joint = frame.parentJoint
+        reach = np.linalg.norm(placement.translation - (centre if joint == 0 else origins[joint])) + along[joint]
+        radius = max(radius, float(reach))
+    return Sphere(tuple(float(x) for x in centre), radius)
+
+
+def enclosing_sphere(spheres: Sequence[Sphere]) -> Sphere:
+    """A sphere that holds all of `spheres` (the smallest one for one or two of them)."""
+    centre, radius = np.asarray(spheres[0].centre, dtype=float), spheres[0].radius
+    for other in spheres[1:]:
+        other_centre = np.asarray(other.centre, dtype=float)
+        apart = float(np.linalg.norm(other_centre - centre))
+        if apart + other.radius <= radius:
+            continue
+        if apart + radius <= other.radius:
+            centre, radius = other_centre, other.radius
+            continue
+        enclosing = (apart + radius + other.radius) / 2
+        centre = centre + (enclosing - radius) / apart * (other_centre - centre)
+        radius = enclosing
+    return Sphere(tuple(float(x) for x in centre), radius)
+
+
+def sphere_camera(
+    sphere: Sphere, width: int, height: int, yaw: float = DEFAULT_YAW, pitch: float = DEFAULT_PITCH
+) -> Camera:
+    """A camera that fits `sphere` into a `width` x `height` frame, seen from (`yaw`, `pitch`),
+    looking at its centre."""
+    return sphere.centre, framing_distance(sphere.radius, width, height), yaw, pitch
+
+
+def arm_scene_camera(
+    width: int, height: int, spec: RobotSpec | None = None, tool: str = "gripper", objects: Sequence[Sphere] = ()
+) -> Camera:
+    """The default view of an arm's scene in a `width` x `height` frame, from the side and above:
+    the arm's reach (`arm_reach` of `spec` with `tool`, widened by LINK_MARGIN) and the spheres
+    `objects` (around a task's objects), so that every joint and the `poi` of the arm, in any pose, and
+    those objects are in the frame, and the arm fills it. Without `spec` (no robot loaded yet):
+    the reach of every arm of the bank (ARM_REACH around ARM_CENTRE)."""
+    if spec is None:
+        reach = Sphere(ARM_CENTRE, ARM_REACH)
+    else:
+        centre, radius = arm_reach(spec, tool)
+        reach = Sphere(centre, radius + LINK_MARGIN)
+    return sphere_camera(enclosing_sphere([reach, *objects]), width, height)
 
 
 def camera_changes(changes: Mapping[str, Any] | None) -> dict[str, Any]:

@@ -12,7 +12,15 @@ import hcp_bench  # noqa: F401  (registers the ids)
 from hcp_bench.definition import HOLE_DEPTH, HOLE_SIZE
 from hcp_bench.envs.base import RENDER_HEIGHT, RENDER_WIDTH
 from hcp_bench.sim.bullet import pybullet
-from hcp_bench.sim.render import chain_joints, joint_position, project
+from hcp_bench.sim.render import (
+    LINK_MARGIN,
+    arm_reach,
+    arm_scene_camera,
+    chain_joints,
+    framing_distance,
+    joint_position,
+    project,
+)
 from hcp_bench.sim.robot_model import RobotModel
 
 ROBOT = "I-test-0000"
@@ -81,8 +89,8 @@ def _dark_or_goal(frame, camera, point, half: int) -> np.ndarray:
 @pytest.mark.parametrize("hole", ["fixed", "random"])
 def test_the_hole_is_dark_in_the_frame(hole):
     """Up close through the camera option, the hole's mouth is dark all over; at 640 x 480 from
-    the default camera (which holds the arm's whole reach, so that the hole is some 5 x 8
-    pixels, its far wall above its centre) a dark patch lies at it."""
+    the default camera (which holds the arm's whole reach, so that the hole is some 8 x 5
+    pixels for this arm, its far wall above its centre) a dark patch lies at it."""
     env = _make("hcp_bench/PegInsertion-v0", hole=hole, width=640, height=480)
     env.reset(seed=1)
     scene = env.unwrapped
@@ -101,6 +109,9 @@ BIG_ARMS = ["I-val-0075", "E-train-0027", "B-test-0610", "fetch_like-test-0000",
 """The arm with the longest chain of the bank (I, 7 DOF: 1.88 m of offsets from j0 to the peg's
 bottom), the longest of type E, the one reaching farthest in a random sweep (B), the Fetch-like
 (its base 0.18 m higher) and a long 5-DOF arm (A)."""
+SMALL_ARMS = ["J-val-0075", "C-test-0915"]
+"""The two arms of the bank with the shortest reach (`arm_reach`: 0.97 m and 1.01 m with the
+peg), whose views are the closest."""
 
 
 def _scene_points(scene) -> dict[str, np.ndarray]:
@@ -118,13 +129,13 @@ def _scene_points(scene) -> dict[str, np.ndarray]:
     return points
 
 
-@pytest.mark.parametrize("robot", BIG_ARMS)
+@pytest.mark.parametrize("robot", BIG_ARMS + SMALL_ARMS)
 @pytest.mark.parametrize("width,height", [(640, 480), (240, 320)])
 def test_the_peg_frame_holds_the_whole_arm_the_peg_and_the_hole(robot, width, height):
-    """Before, the arm ran off a 640 x 480 frame. Fully extended (q = 0, the start) and in random
-    poses over the joints' whole ranges, on either table of `hole="random"`, every joint, the
-    base, the peg's bottom and the hole's corners project inside the frame, in landscape and in
-    portrait."""
+    """Fully extended (q = 0, the start) and in random poses over the joints' whole ranges, on
+    either table of `hole="random"`, every joint, the base, the peg's bottom and the hole's
+    corners project inside the frame that the arm's own reach sets, in landscape and in
+    portrait, for the largest arms and the smallest."""
     env = _make("hcp_bench/PegInsertion-v0", robot=robot, hole="random", width=width, height=height)
     scene, rng = env.unwrapped, np.random.default_rng(0)
     for seed in (0, 1):
@@ -141,9 +152,33 @@ def test_the_peg_frame_holds_the_whole_arm_the_peg_and_the_hole(robot, width, he
     env.close()
 
 
-def test_the_camera_option_changes_the_view_and_the_frame():
-    default = _make("hcp_bench/PegInsertion-v0")
-    moved = _make("hcp_bench/PegInsertion-v0", camera={"yaw": 120.0, "distance": 2.5})
+def test_the_peg_view_frames_the_current_arms_reach():
+    """The default view looks at the current arm's first joint from the distance at which its
+    reach (and the links' radius) just fits the frame: it moves in for a small arm, so that the
+    hole is about twice as large as for the largest arm (some 6 pixels wide at 640 x 480, as
+    every arm had it when the view held the reach of the bank's largest). Before the first
+    reset, the view holds the reach of every arm of the bank."""
+    env = _make("hcp_bench/PegInsertion-v0", robot=BIG_ARMS[0], width=640, height=480)
+    scene = env.unwrapped
+    assert scene.render_camera() == arm_scene_camera(640, 480)
+    hole_widths = {}
+    for robot in (BIG_ARMS[0], SMALL_ARMS[0], "fetch_like-test-0000"):
+        env.reset(seed=0, options={"robot": robot})
+        target, distance, _, _ = camera = scene.render_camera()
+        np.testing.assert_allclose(target, joint_position(scene.robot, "j0"), atol=1e-6)
+        reach = arm_reach(scene.robot_spec, "peg")
+        assert distance == pytest.approx(framing_distance(reach.radius + LINK_MARGIN, 640, 480))
+        corners = [scene.hole_centre + np.array([dx, dy, 0.0]) for dx in (-0.02, 0.02) for dy in (-0.02, 0.02)]
+        columns = [project(camera, 640, 480, corner)[0] for corner in corners]
+        hole_widths[robot] = max(columns) - min(columns)
+    assert hole_widths[SMALL_ARMS[0]] > 1.8 * hole_widths[BIG_ARMS[0]] > 10
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ["hcp_bench/Reacher-v0", "hcp_bench/PegInsertion-v0"])
+def test_the_camera_option_changes_the_view_and_the_frame(env_id):
+    default = _make(env_id)
+    moved = _make(env_id, camera={"yaw": 120.0, "distance": 2.5})
     for env in (default, moved):
         env.reset(seed=0)
     target, distance, yaw, pitch = default.unwrapped.render_camera()
@@ -178,7 +213,7 @@ def test_the_hoppers_camera_follows_it_unless_the_option_fixes_the_target():
     ],
 )
 def test_a_bad_camera_option_is_refused_in_one_line(camera, message):
-    for env_id in ("hcp_bench/PegInsertion-v0", "hcp_bench/Hopper-v0"):
+    for env_id in ("hcp_bench/Reacher-v0", "hcp_bench/PegInsertion-v0", "hcp_bench/Hopper-v0"):
         with pytest.raises(ValueError, match=message):
             _make(env_id, camera=camera)
 

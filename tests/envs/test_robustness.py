@@ -163,19 +163,59 @@ def test_a_dropped_env_disconnects_its_client():
     assert pybullet.getConnectionInfo(client_id)["isConnected"] == 0
 
 
-def test_close_is_idempotent_and_a_closed_env_says_so():
-    env = gymnasium.make("hcp_bench/Hopper-v0", render_mode="rgb_array").unwrapped
-    env.reset(seed=0)
-    client_id = env.client_id
+def _connected(client_id: int) -> bool:
+    return pybullet.getConnectionInfo(client_id)["isConnected"] == 1
+
+
+def _rollout(env, seed: int, actions: np.ndarray) -> tuple[list[np.ndarray], list[float], list[np.ndarray]]:
+    """Observations, rewards and frames of an episode from `reset(seed=seed)` under `actions`."""
+    observation, _ = env.reset(seed=seed)
+    observations, rewards, frames = [_flatten(observation)], [], [env.render()]
+    for action in actions:
+        observation, reward, *_ = env.step(action)
+        observations.append(_flatten(observation))
+        rewards.append(float(reward))
+        frames.append(env.render())
+    return observations, rewards, frames
+
+
+@pytest.mark.parametrize(
+    "env_id,kwargs,wrong_robot", [(env_id, kwargs, wrong) for env_id, kwargs, wrong, _ in ENVS], ids=ENV_IDS
+)
+def test_close_is_idempotent_and_a_reset_reopens_the_closed_env_as_new(env_id, kwargs, wrong_robot):
+    """Closing twice disconnects once; a closed env refuses to step and to render, saying how to
+    reopen it; a reset whose forced robot is wrong leaves it closed; a good reset reopens it (a
+    new client, the scene and the markers built again), after which it runs exactly as a new env
+    with the same seed: the same observations, rewards and frames. The finalizer follows the new
+    client: dropped, the reopened env disconnects it."""
+    env = gymnasium.make(env_id, render_mode="rgb_array", width=64, height=48, **kwargs)
+    actions = np.random.default_rng(0).uniform(-1, 1, (12, *env.action_space.shape)).astype(np.float32)
+    _rollout(env, 3, actions[:4])  # the old client has its robot, scene and markers
+    old_client = env.unwrapped.client_id
     env.close()
     env.close()
-    assert pybullet.getConnectionInfo(client_id)["isConnected"] == 0
-    with pytest.raises(ResetNeeded, match="closed"):
-        env.step(np.zeros(3, dtype=np.float32))
-    with pytest.raises(RuntimeError, match="closed"):
-        env.reset(seed=0)
-    with pytest.raises(RuntimeError, match="closed"):
-        env.render()
+    assert not _connected(old_client) and env.unwrapped.client_id is None
+    with pytest.raises(ResetNeeded, match=r"the env is closed; call reset\(\) to reopen it before step\(\)"):
+        env.step(actions[0])
+    with pytest.raises(RuntimeError, match=r"the env is closed; call reset\(\) to reopen it before render\(\)"):
+        env.unwrapped.render()
+    with pytest.raises(ValueError, match=f"robot '{wrong_robot}' is a "):
+        env.reset(seed=0, options={"robot": wrong_robot})
+    assert env.unwrapped.client_id is None, "a refused reset changes nothing, nor reopens the env"
+
+    fresh = gymnasium.make(env_id, render_mode="rgb_array", width=64, height=48, **kwargs)
+    reopened, new = _rollout(env, 0, actions), _rollout(fresh, 0, actions)
+    assert env.unwrapped.robot_spec == fresh.unwrapped.robot_spec
+    assert _bodies(env) == _bodies(fresh), "the same scene: robot, fixed bodies and markers"
+    for got, expected in zip(reopened, new):
+        np.testing.assert_array_equal(np.array(got), np.array(expected))
+    fresh.close()
+
+    client_id = env.unwrapped.client_id
+    assert _connected(client_id)
+    del env
+    gc.collect()
+    assert not _connected(client_id)
 
 
 def test_zero_action_return_shows_what_doing_nothing_earns():

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import torch
 from stable_baselines3 import SAC, HerReplayBuffer
-from stable_baselines3.common.env_checker import _check_render, check_env
+from stable_baselines3.common.env_checker import check_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import hcp_bench  # noqa: F401
@@ -56,28 +56,18 @@ RENDERED = ["hcp_bench/Reacher-v0", "hcp_bench/PegInsertion-v0", "hcp_bench/Hopp
 
 
 @pytest.mark.parametrize("env_id", RENDERED)
-def test_sb3_checker_and_its_render_check_pass_on_the_rendered_envs(env_id):
-    """Made with render_mode="rgb_array", each env passes SB3's checker with its warnings on
-    (as errors here), and its render check: a frame in the declared mode, then `close()`. The
-    render check runs last here: `check_env(skip_render_check=False)` runs it in the middle and
-    then resets the closed env (below)."""
+def test_sb3_checker_with_its_render_check_passes_on_the_rendered_envs(env_id):
+    """Made with render_mode="rgb_array", each env passes SB3's whole checker with its warnings
+    on (as errors here) and its render check in place: that check draws a frame and closes the
+    env, and the checker then resets and steps it, which a reset after `close()` allows (it
+    reopens the env, tests/envs/test_robustness.py)."""
     env = gymnasium.make(env_id, render_mode="rgb_array")
     with warnings.catch_warnings():
         warnings.simplefilter("error", UserWarning)
-        check_env(env, warn=True)
-        _check_render(env, warn=True)
-    assert env.unwrapped.client_id is None, "the render check closed it"
-
-
-@pytest.mark.xfail(
-    strict=True,
-    raises=RuntimeError,
-    reason="SB3's check_env resets and steps the env after its render check closed it, and a closed env "
-    "refuses (tests/envs/test_robustness.py): it passes once close() leaves an env that reset() reopens",
-)
-def test_sb3_checker_with_its_render_check_in_place():
-    env = gymnasium.make("hcp_bench/Reacher-v0", render_mode="rgb_array")
-    check_env(env, warn=True, skip_render_check=False)
+        check_env(env, warn=True, skip_render_check=False)
+    assert env.unwrapped.client_id is not None, "the checker's reset after its render check reopened it"
+    env.close()
+    assert env.unwrapped.client_id is None
 
 
 @pytest.mark.parametrize("env_id,hardware", STACKS, ids=STACK_IDS)

@@ -1,8 +1,10 @@
-"""Robot pictures: the grid has a tile per type, the types look different, joints are marked."""
+"""Robot pictures: the grid has a tile per type, the types look different, joints are marked;
+and the views: a camera fits its sphere, an arm's reach holds it in any pose."""
 
 import itertools
 
 import numpy as np
+import pinocchio
 import pytest
 
 from hcp_bench.cli import GRID_TYPES
@@ -10,10 +12,13 @@ from hcp_bench.sim.render import (
     ARM_CENTRE,
     ARM_REACH,
     LEGEND_HEIGHT,
+    Sphere,
     add_marker,
+    arm_reach,
     camera_changes,
     camera_image,
     changed_camera,
+    enclosing_sphere,
     framing_distance,
     image_size,
     project,
@@ -117,15 +122,49 @@ def test_framing_distance_just_fits_a_sphere_in_the_frame(width, height):
             assert inside.all() == fits, (yaw, pitch, scale)
 
 
+REACH_ARMS = ("I-val-0075", "E-train-0027", "G-val-0015", "fetch_like-test-0000", "J-val-0075", "A-train-0000")
+"""The longest arms of the bank, the Fetch-like (its j0 0.18 m higher), the shortest, a 5-DOF one."""
+
+
 def test_arm_reach_bounds_the_longest_arms_of_the_bank(bank):
-    """No joint nor the peg's bottom gets farther from ARM_CENTRE than j0's offset from it plus
-    the offsets from j0 to the peg's bottom (measured at q = 0), whatever the pose."""
-    for robot_id in ("I-val-0075", "E-train-0027", "G-val-0015", "fetch_like-test-0000"):
-        model = RobotModel(bank.robot(robot_id), "peg")
-        poi = model.poi_position(np.zeros(model.dof))  # and the joints' placements, in model.data
-        chain = np.array([*(model.data.oMi[i].translation for i in range(1, model.model.njoints)), poi])
-        bound = np.linalg.norm(chain[0] - ARM_CENTRE) + np.linalg.norm(np.diff(chain, axis=0), axis=1).sum()
-        assert bound <= ARM_REACH, robot_id
+    """No joint nor the peg's bottom of a bank arm gets farther from ARM_CENTRE than ARM_REACH:
+    its own reach plus its j0's offset from ARM_CENTRE is less."""
+    for robot_id in REACH_ARMS:
+        centre, radius = arm_reach(bank.robot(robot_id), "peg")
+        assert np.linalg.norm(np.subtract(centre, ARM_CENTRE)) + radius <= ARM_REACH, robot_id
+
+
+@pytest.mark.parametrize("tool", ["gripper", "peg"])
+def test_arm_reach_holds_every_frame_of_the_arm_in_any_pose(bank, tool):
+    """In random poses over the joints' ranges, every frame of the chain (the joints, removed ones
+    too, the tool's `poi` and fingers) stays within the reach of j0, which is centred where j0 is;
+    and some pose brings a frame near the bound (over 85 % of it): it is no loose guess."""
+    rng = np.random.default_rng(0)
+    for robot_id in REACH_ARMS:
+        spec = bank.robot(robot_id)
+        centre, radius = arm_reach(spec, tool)
+        model = RobotModel(spec, tool)
+        pinocchio.forwardKinematics(model.model, model.data, np.zeros(model.dof))
+        np.testing.assert_allclose(centre, model.data.oMi[1].translation, atol=1e-12)
+        farthest = 0.0
+        for q in rng.uniform(model.lower, model.upper, (200, model.dof)):
+            pinocchio.framesForwardKinematics(model.model, model.data, q)
+            frames = np.array([placement.translation for placement in model.data.oMf])
+            farthest = max(farthest, np.linalg.norm(frames - centre, axis=1).max())
+        assert 0.85 * radius < farthest <= radius + 1e-9, robot_id
+
+
+def test_enclosing_sphere_holds_its_spheres_and_is_the_smallest_for_two():
+    big, small = Sphere((0.0, 0.0, 0.0), 1.0), Sphere((0.5, 0.0, 0.0), 0.2)
+    assert enclosing_sphere([big, small]) == big and enclosing_sphere([small, big]) == big
+    apart = Sphere((3.0, 0.0, 4.0), 0.5)  # 5 m from big's centre
+    centre, radius = enclosing_sphere([big, apart])
+    assert radius == pytest.approx((5.0 + 1.0 + 0.5) / 2)
+    np.testing.assert_allclose(centre, np.array([3.0, 0.0, 4.0]) * (radius - 1.0) / 5.0)
+    spheres = [big, apart, Sphere((-2.0, 1.0, 0.0), 0.3)]
+    centre, radius = enclosing_sphere(spheres)
+    for sphere in spheres:
+        assert np.linalg.norm(np.subtract(sphere.centre, centre)) + sphere.radius <= radius + 1e-12
 
 
 def test_a_camera_option_changes_only_what_it_names():

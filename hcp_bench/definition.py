@@ -19,8 +19,12 @@ from typing import NamedTuple
 
 import numpy as np
 
+from hcp_bench.benchmark_version import BENCHMARK_VERSION as _BENCHMARK_VERSION
 from hcp_bench.envs.registration import EPISODE_STEPS, HOPPER_EPISODE_STEPS
 from hcp_bench.robots.ranges import FAMILY_DYNAMICS
+
+BENCHMARK_VERSION = _BENCHMARK_VERSION
+"""The benchmark's version (`hcp_bench.benchmark_version`), here beside what it versions."""
 
 # -- the manipulator tasks (reference 2) ---------------------------------------------------------
 SUCCESS_DISTANCE = 0.02

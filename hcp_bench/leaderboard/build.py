@@ -3,8 +3,8 @@
 A run directory counts once it has `evaluation.json` (written by `hcp-bench run` when its
 training and final test are done). Runs are grouped by (task, split, test pool, algorithm,
 its distribution's version, preset, budget, config, the test's trials and robots, the policy
-it tests, split and bank hashes); each group is one row (`COLUMNS`, documented in
-docs/leaderboards.md), and a seed may appear in it once (`DuplicateSeed`):
+it tests, split and bank hashes, the benchmark's version); each group is one row (`COLUMNS`,
+documented in docs/leaderboards.md), and a seed may appear in it once (`DuplicateSeed`):
 
 - `mean`, `std`: over every trial of every seed (success rates, or returns on the hopper),
   as the paper reports a single model's 10 trials;
@@ -14,13 +14,16 @@ docs/leaderboards.md), and a seed may appear in it once (`DuplicateSeed`):
   each end, rounded down as rliable does: below four seeds it trims none and is their mean.
   A stratified bootstrap (rliable's) resamples runs within each task; a row holds one pool,
   the one stratum, so resampling its seeds is that bootstrap;
+- `normalised`: the mean between its pool's `random` (0) and `oracle` (100) rows on the board;
 - provenance: distribution and version, config, split and bank hashes, git commits, hardware,
   finish date, and the command that reproduces the row.
 
 `build` writes `leaderboards/<task>.csv` for every task it found, under a lock, so that two
 builders (sweep workers finishing at once) run one after the other, and each file is
 replaced atomically. A board's rows that the runs do not rebuild are kept; a rebuilt row
-replaces the board's only if it holds every seed of it (`build`).
+replaces the board's only if it holds every seed of it (`build`). The repository's own boards
+take no result of a test smaller than the paper's, nor of a run with uncommitted changes,
+unless asked (`repository_refusal`).
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ import numpy as np
 
 from hcp_bench.algorithms.renames import migrated_run_info
 from hcp_bench.files import BrokenFile, atomic_path, read_json
+from hcp_bench.leaderboard.schema import KEY, KEY_DEFAULTS
+from hcp_bench.leaderboard.schema import sort_key as _sort_key
 
 COLUMNS = (
     "task",
@@ -78,31 +83,17 @@ COLUMNS = (
     "record",
     "record_sha256",
     "stage_restarts",
+    "benchmark_version",
+    "normalised",
 )
 """A row's columns. `record`: the records of its seeds (`records/TASK/NAME` under the boards,
 in seed order, `-` for a seed without one) and `record_sha256` the SHA-256 of each one's
 `record.json`; `stage_restarts`: where a seed's run went on from a stage record with an empty
-replay, because its run folder was lost (`seed 1 at 3000 episodes`)."""
+replay, because its run folder was lost (`seed 1 at 3000 episodes`); `benchmark_version`: the
+version of the benchmark's definition the runs were made under (`hcp_bench.definition`);
+`normalised`: the mean between the pool's `random` row (0) and its `oracle` row (100), empty
+where the board has no such pair (`hcp_bench.leaderboard.normalised`)."""
 BOOTSTRAP_RESAMPLES = 2000
-KEY = (
-    "split",
-    "pool",
-    "algorithm",
-    "distribution_version",
-    "preset",
-    "budget_episodes",
-    "budget_steps",
-    "config_sha256",
-    "trials",
-    "robots",
-    "test_policy",
-    "split_sha256",
-    "bank_sha256",
-)
-"""The columns that name a row (with its task, one board per task): runs that differ in any of
-them are different rows."""
-
-
 class DuplicateSeed(ValueError):
     """Two finished runs of one seed fall in one row (a copy of a run under `runs`, an old run
     kept beside its rerun): which to count is for the user to say, by moving one out."""
@@ -234,18 +225,26 @@ def iqm_interval(scores: list[float], seed: int = 0) -> tuple[float, float, floa
     return point, float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
-def leaderboard_rows(runs: Path) -> list[dict[str, Any]]:
-    """One row per task and `KEY`; a DuplicateSeed where two runs of a seed would share one."""
+def leaderboard_rows(
+    runs: Path, leave_out: Callable[[dict[str, Any], dict[str, Any]], str | None] | None = None
+) -> list[dict[str, Any]]:
+    """One row per task and `KEY` (`normalised` among these rows); a DuplicateSeed where two runs
+    of a seed would share one. A pool's result for which `leave_out(run, result)` gives a reason
+    counts in no row."""
+    from hcp_bench.leaderboard.normalised import with_normalised
+
     groups: dict[tuple, list[tuple[dict, dict, dict]]] = defaultdict(list)
     for _, run, evaluation in finished_runs(runs):
         for result in evaluation["results"]:
+            if leave_out is not None and leave_out(run, result):
+                continue
             fields = key_fields(run, result)
             groups[tuple(fields[column] for column in ("task", *KEY))].append((run, evaluation, result))
     rows = []
     for _, members in sorted(groups.items(), key=lambda item: _sort_key(item[0])):
         _check_seeds_once(members)
         rows.append(_row(members))
-    return rows
+    return with_normalised(rows)
 
 
 def key_fields(run: dict[str, Any], result: dict[str, Any]) -> dict[str, Any]:
@@ -271,7 +270,16 @@ def run_key_fields(run: dict[str, Any]) -> dict[str, Any]:
         "test_policy": (run.get("protocol") or {}).get("test_policy", KEY_DEFAULTS["test_policy"]),
         "split_sha256": run.get("split_sha256"),
         "bank_sha256": run.get("bank_sha256"),
+        "benchmark_version": run.get("benchmark_version") or _benchmark_version(),
     }
+
+
+def _benchmark_version() -> str:
+    """Today's version: that of a run which records none (runs record none yet; a run built as it
+    finishes, as a sweep's are, is of the definition it was made under)."""
+    from hcp_bench.benchmark_version import BENCHMARK_VERSION
+
+    return BENCHMARK_VERSION
 
 
 def _check_seeds_once(members: list[tuple[dict, dict, dict]]) -> None:
@@ -279,15 +287,6 @@ def _check_seeds_once(members: list[tuple[dict, dict, dict]]) -> None:
     for run, _, result in members:
         row = f"the row {run['algorithm']} on {run['split']} {result['pool']}"
         claim_seed(claimed, run["seed"], run["_directory"], run["seed"], row)
-
-
-def _sort_key(key: tuple) -> tuple:
-    """Numbers in numeric order (a budget of 500 before 10,000), text in text order."""
-    return tuple(_sortable("" if value is None else str(value)) for value in key)
-
-
-def _sortable(text: str) -> tuple[int, int, str]:
-    return (0, int(text), "") if text.isdigit() else (1, 0, text)
 
 
 def _row(members: list[tuple[dict, dict, dict]]) -> dict[str, Any]:
@@ -465,6 +464,8 @@ def build(
     report: Callable[[str], None] = print,
     *,
     check_floor: bool = True,
+    allow_small: bool = False,
+    allow_dirty: bool = False,
 ) -> dict[str, Path]:
     """Writes `out/<task>.csv` from the finished runs under `runs`; task -> path.
 
@@ -472,15 +473,37 @@ def build(
     rows, runs made elsewhere): rows are merged by their key. A rebuilt row replaces the
     board's when it holds all of that row's seeds; one with fewer (seed 5 rebuilt from a new
     folder, where the board has seeds 0-4 from another) leaves the board's row as it is, and
-    `report` says so: build from a folder holding every seed to replace it.
+    `report` says so: build from a folder holding every seed to replace it. Every row's
+    `normalised` score is computed again among the board's rows.
+
+    Where `out` is the checkout's own `leaderboards/` (`is_repository_boards`), the results of
+    a test smaller than the paper's (unless `allow_small`) and of a run made with uncommitted
+    changes (unless `allow_dirty`) count in no row, and `report` says so in one line per run.
 
     With `check_floor`, `report` names each hopper pool without its `zero-action` floor (a
     sweep builds after every run and checks once, at its end).
     """
+    from hcp_bench.leaderboard.normalised import with_normalised
+
     out = Path(out)
+    left_out: dict[str, dict[str, list[str]]] = defaultdict(lambda: defaultdict(list))  # run -> reason -> pools
+
+    def leave_out(run: dict[str, Any], result: dict[str, Any]) -> str | None:
+        reason = repository_refusal(run, result, allow_small=allow_small, allow_dirty=allow_dirty)
+        if reason:
+            left_out[run["_directory"]][reason].append(result["pool"])
+        return reason
+
     by_task: dict[str, list[dict[str, Any]]] = defaultdict(list)
-    for row in leaderboard_rows(Path(runs)):  # before the lock: a broken run leaves no folder behind
+    refusing = is_repository_boards(out) and not (allow_small and allow_dirty)
+    rows = leaderboard_rows(Path(runs), leave_out if refusing else None)  # before the lock: a broken run
+    for row in rows:  # leaves no folder behind
         by_task[row["task"]].append(row)
+    for directory, reasons in left_out.items():
+        report(
+            f"{directory}: left out of {out} (the repository's boards): "
+            + "; ".join(f"{_pools(pools)}, {reason}" for reason, pools in reasons.items())
+        )
     renamed = hashed_before(Path(runs))
     with locked(out):
         written = {}
@@ -504,7 +527,7 @@ def build(
                     )
                     continue
                 merged[_key(row)] = row
-            write_rows(path, sorted(merged.values(), key=lambda row: _sort_key(_key(row))))
+            write_rows(path, with_normalised(sorted(merged.values(), key=lambda row: _sort_key(_key(row)))))
             written[task] = path
             for split, pool in _without_floor(merged.values()) if check_floor else ():
                 report(
@@ -512,6 +535,59 @@ def build(
                     f"against (hcp-bench sweep --algos {FLOOR} --splits {split} --preset cpu)"
                 )
         return written
+
+
+def _pools(pools: list[str]) -> str:
+    return f"its {len(pools)} pools ({', '.join(pools)})" if len(pools) > 1 else f"its pool {pools[0]}"
+
+
+REPOSITORY_BOARDS = Path(__file__).resolve().parents[2] / "leaderboards"
+"""The boards of the checkout hcp-bench runs from (the root `hcp_bench.runner.rundir.git_commit`
+finds, and its output folder `OUTPUT_FOLDERS` names): the published rows."""
+
+
+def is_repository_boards(out: Path) -> bool:
+    """Whether `out` is the checkout's own `leaderboards/` (by any path that resolves to it)."""
+    return Path(out).resolve() == REPOSITORY_BOARDS.resolve()
+
+
+def repository_refusal(
+    run: dict[str, Any], result: dict[str, Any], *, allow_small: bool = False, allow_dirty: bool = False
+) -> str | None:
+    """Why the result of one pool of `run` may not enter the repository's boards (None if it
+    may): a test smaller than the paper's (fewer trials or robots than its 10 x 100, unless
+    `allow_small`), or a run made at a commit with local changes (`+dirty`, unless
+    `allow_dirty`)."""
+    trials, robots = len(result["trials"]), len(result["trials"][0]["robots"])
+    reasons = []
+    if not allow_small and is_small_test(trials, robots):
+        paper = "{} x {}".format(*paper_test())
+        reasons.append(
+            f"a test of {trials} x {robots} (trials x robots), smaller than the paper's {paper} (--allow-small adds it)"
+        )
+    dirty = [str(commit) for commit in run_commits(run) if is_dirty(commit)]
+    if not allow_dirty and dirty:
+        reasons.append(f"made with uncommitted changes ({' '.join(dirty)}; --allow-dirty adds it)")
+    return " and ".join(reasons) or None
+
+
+def paper_test() -> tuple[int, int]:
+    """The paper's test protocol: (trials, robots), 10 x 100."""
+    from hcp_bench.runner.plan import PROTOCOLS
+
+    paper = PROTOCOLS["paper"]
+    return paper.test_trials, paper.test_robots
+
+
+def is_small_test(trials: int | str, robots: int | str) -> bool:
+    """Whether a test of `trials` x `robots` has fewer trials or robots than the paper's."""
+    paper_trials, paper_robots = paper_test()
+    return int(trials) < paper_trials or int(robots) < paper_robots
+
+
+def is_dirty(commit: Any) -> bool:
+    """Whether a recorded commit was a checkout with local changes (`rundir.git_commit`'s `+dirty`)."""
+    return str(commit).endswith("+dirty")
 
 
 FLOOR = "zero-action"
@@ -539,12 +615,6 @@ def _floor_key(row: dict[str, Any]) -> tuple[str, ...]:
 def _key(row: dict[str, Any]) -> tuple:
     filled = {**KEY_DEFAULTS, **{field: value for field, value in row.items() if value not in (None, "")}}
     return tuple(str(filled.get(field, "")) for field in KEY)
-
-
-KEY_DEFAULTS = {"test_policy": "last"}
-"""What a key column added since means in a board written before it, and in a run recorded
-before it: every row then tested its last policy (the runner's `DEFAULT_TEST_POLICY`, not
-imported: reading boards needs no torch)."""
 
 
 def _seeds(row: dict[str, Any]) -> list[str]:

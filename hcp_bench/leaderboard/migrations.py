@@ -1,5 +1,6 @@
 """Algorithm renames (`hcp_bench.algorithms.renames`) applied to committed boards and to run
-directories, never by hand.
+directories, and columns added to the boards since they were built (`add_benchmark_version`),
+never by hand.
 
 A rename changes what a name means, so it is applied once, to what was made before it: a
 board folder lists the renames applied to it in `migrations.json` (and a board row made after
@@ -11,6 +12,7 @@ boards for `leaderboards/archive/`, with the reason.
 
 from __future__ import annotations
 
+import csv
 import json
 from pathlib import Path
 
@@ -69,8 +71,6 @@ def migrate_boards(boards: Path) -> dict[str, tuple[int, int]]:
     `boards`: rows that stay are rewritten in place (in the order `build` writes), rows that leave are
     added to `boards/archive/<task>.csv` with a `reason` column; then lists them as applied.
     Board name -> (rows renamed, rows archived); applying it again changes nothing."""
-    import csv
-
     from hcp_bench.leaderboard.build import COLUMNS, _key, _sort_key, read_rows, write_rows
 
     boards = Path(boards)
@@ -103,3 +103,28 @@ def migrate_boards(boards: Path) -> dict[str, tuple[int, int]]:
 
 APPLIED = "migrations.json"
 """The file in a board folder that lists the renames applied to its boards."""
+
+
+def add_benchmark_version(boards: Path) -> dict[str, int]:
+    """Gives every row of the boards in `boards` the columns that came with the benchmark's
+    version (2026-12-24): `benchmark_version`, 1.0 in each row that has none (every row was made
+    before there were versions, under the definition that became 1.0; `KEY_DEFAULTS`), and
+    `normalised`, computed among the board's rows. Every other cell, and the rows' order, stay
+    as they are. Board name -> rows given a version; applying it again changes nothing."""
+    from hcp_bench.leaderboard.build import COLUMNS, KEY_DEFAULTS, read_rows, write_rows
+    from hcp_bench.leaderboard.export import board_paths
+    from hcp_bench.leaderboard.normalised import with_normalised
+
+    changes = {}
+    for path in board_paths(Path(boards)):
+        with path.open(newline="") as stream:
+            had = csv.DictReader(stream)
+            versioned = sum(bool(row.get("benchmark_version")) for row in had)
+            header = tuple(had.fieldnames or ())
+        first = KEY_DEFAULTS["benchmark_version"]
+        rows = [{**row, "benchmark_version": row.get("benchmark_version") or first} for row in read_rows(path)]
+        if header == COLUMNS and versioned == len(rows):
+            continue
+        write_rows(path, with_normalised(rows))
+        changes[path.name] = len(rows) - versioned
+    return changes

@@ -373,8 +373,11 @@ def provenance(plan: RunPlan, device: str) -> dict[str, Any]:
 
     request = plan.request
     registration = registrations().get(request.algorithm)
+    from hcp_bench.benchmark_version import BENCHMARK_VERSION
+
     return {
         "algorithm": request.algorithm,
+        "benchmark_version": BENCHMARK_VERSION,
         "distribution": registration.distribution if registration else None,
         "distribution_version": registration.version if registration else None,
         "preset": request.preset,

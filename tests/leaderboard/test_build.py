@@ -196,13 +196,27 @@ def test_export_writes_csv_or_markdown_and_names_a_missing_board(tmp_path, capsy
     with (tmp_path / "all.csv").open() as exported, (tmp_path / "boards" / "reacher.csv").open() as board:
         assert list(csv.DictReader(exported)) == list(csv.DictReader(board))
     markdown_path = tmp_path / "board.md"
-    argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards"), "--csv", str(markdown_path)]
+    argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards"), "--out", str(markdown_path)]
     assert main([*argv, "--format", "md", "--task", "reacher"]) == 0
-    line = "| reacher-E | test:E | hcp-e | cpu | 100 episodes | last | 1 | 50.0 +- 25.0 % |"
+    line = "| reacher-E | test:E | hcp-e | cpu | 100 episodes | 2 x 1 | 1 | last | 50.0 +- 25.0 % | 50.0 [n/a] % |"
     assert line in markdown_path.read_text()
     capsys.readouterr()
     assert main([*argv, "--task", "hopper"]) == 2
     assert "no leaderboard for task 'hopper'" in capsys.readouterr().err
+
+
+def test_export_csv_still_names_the_file_and_says_it_is_deprecated(tmp_path, capsys):
+    _fake_run(tmp_path / "runs", "a", 0, [0.25, 0.75])
+    build(tmp_path / "runs", tmp_path / "boards")
+    argv = ["leaderboard", "export", "--boards", str(tmp_path / "boards")]
+    for form in ("csv", "md"):
+        assert main([*argv, "--csv", str(tmp_path / f"board.{form}"), "--format", form]) == 0
+        assert "--csv is deprecated: name the file with --out" in capsys.readouterr().err
+    assert "50.0 +- 25.0 %" in (tmp_path / "board.md").read_text()
+    assert read_rows(tmp_path / "board.csv") == read_rows(tmp_path / "boards" / "reacher.csv")
+    with pytest.raises(SystemExit):
+        main([*argv, "--csv", str(tmp_path / "a.csv"), "--out", str(tmp_path / "b.csv")])
+    assert "not allowed with argument" in capsys.readouterr().err
 
 
 def test_a_real_run_becomes_a_row(tmp_path, capsys):
@@ -453,9 +467,9 @@ def test_markdown_keeps_one_row_per_line_whatever_the_command_holds(tmp_path):
     (row,) = leaderboard_rows(tmp_path / "runs")
     row = {key: str(value) for key, value in row.items()}
     command = "hcp-bench run --set 'note=a|b' --set 'tag=x\ny' --set 'name=`q`'"
-    header, rule, line = markdown([{**row, "command": command}]).splitlines()
+    header, rule, line = markdown([{**row, "command": command}]).splitlines()[:3]
     cells = [cell for cell in re.split(r"(?<!\\)\|", line)[1:-1]]
-    assert len(cells) == len(header.split("|")) - 2 == 10
+    assert len(cells) == len(header.split("|")) - 2 == 13
     assert cells[-1].strip() == "``hcp-bench run --set 'note=a\\|b' --set 'tag=x\\ny' --set 'name=`q`'``"
 
 

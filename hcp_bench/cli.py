@@ -165,25 +165,46 @@ def _run(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import Budget, get_algorithm
     from hcp_bench.runner import RunRequest, plan_run, run_training
     from hcp_bench.runner.plan import PROTOCOLS, CannotRun, default_budget, split_task
-    from hcp_bench.runner.rundir import RunBusy, RunExists
+    from hcp_bench.runner.rundir import RUN_INFO, RunBusy, RunExists
     from hcp_bench.runner.train import continue_run, reopen
 
+    def interrupted(directory: Path) -> Interrupted:
+        """Ctrl-C: the run's files are consistent (each row before its checkpoint), so it goes on from there."""
+        if not (directory / RUN_INFO).is_file():
+            return Interrupted(f"interrupted before {directory} held a run: nothing to resume")
+        return Interrupted(f"interrupted; go on with: {command_line(['run', '--resume', str(directory)])}")
+
+    if args.test_workers is None:  # two where two cores are free and the pools are worth it
+        args.test_workers = _default_test_workers(args)
     if args.resume is not None:
         given = [f"--{name.replace('_', '-')}" for name, unset in args.unset.items() if getattr(args, name) != unset]
         if given:
             raise UserError(f"--resume goes on as the run's run.json says; {', '.join(given)} cannot change it")
-        with reading_user_input():  # a missing or broken run directory, a device this machine lacks
-            try:
-                reopened = reopen(args.resume, device=args.device, test_workers=args.test_workers)
-            except RunExists as error:  # finished
-                raise UserError(str(error)) from error
         try:
-            continue_run(reopened, bar=_show_bar(args))  # what fails from here on is not the user's
-        except RunBusy as error:  # another process runs it: checked before anything is written
-            raise UserError(str(error)) from error
+            with reading_user_input():  # a missing or broken run directory, a device this machine lacks
+                try:
+                    reopened = reopen(args.resume, device=args.device, test_workers=args.test_workers)
+                except RunExists as error:  # finished
+                    raise UserError(str(error)) from error
+            try:
+                continue_run(reopened, bar=_show_bar(args))  # what fails from here on is not the user's
+            except RunBusy as error:  # another process runs it: checked before anything is written
+                raise UserError(str(error)) from error
+        except BaseException as error:
+            if not Interrupted.by(error):
+                raise
+            raise interrupted(Path(args.resume)) from None
         return
     if args.algo is None or args.split is None:
         raise UserError("give --algo and --split, or --resume DIR")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out} is a file: name the folder the run directories are written in")
+    if (out / RUN_INFO).is_file():
+        raise UserError(
+            f"--out {out} is a run directory itself: name the folder that holds run directories "
+            f"(such as {out.parent}), or go on with this run with --resume {out}"
+        )
     with reading_user_input():  # an unknown algorithm, split, task or preset; a bad budget
         budget = Budget(episodes=args.episodes) if args.episodes is not None else None
         budget = Budget(steps=args.steps) if args.steps is not None else budget
@@ -203,7 +224,7 @@ def _run(args: argparse.Namespace) -> None:
             split=args.split,
             preset=args.preset,
             seed=args.seed,
-            out=Path(args.out),
+            out=out,
             task=args.task,
             device=args.device or "auto",
             overrides=tuple(args.set),
@@ -217,6 +238,10 @@ def _run(args: argparse.Namespace) -> None:
         run_training(plan, bar=_show_bar(args))
     except (RunExists, RunBusy, CannotRun) as error:  # the user's to settle; any other error is a bug
         raise UserError(str(error)) from error
+    except BaseException as error:
+        if not Interrupted.by(error):
+            raise
+        raise interrupted(plan.request.directory) from None
 
 
 def _finetune(args: argparse.Namespace) -> None:
@@ -248,12 +273,36 @@ def _show_bar(args: argparse.Namespace) -> bool:
     return not args.quiet and sys.stdout.isatty()
 
 
+WORTH_A_WORKER = 100
+"""Episodes a test pool needs before a second process pays for its start (loading the policy)."""
+
+
+def _default_test_workers(args: argparse.Namespace) -> int:
+    """`run`'s test workers when not given: two where two cores are free and the final test's
+    pools hold `WORTH_A_WORKER` episodes or more (the `cpu` and `paper` presets' 10 x 100)."""
+    from hcp_bench.runner.plan import PROTOCOLS
+    from hcp_bench.runner.processes import free_cores
+
+    protocol = PROTOCOLS.get(args.preset)
+    if args.resume is not None:
+        try:
+            protocol = json.loads((Path(args.resume) / "run.json").read_text()).get("protocol") or {}
+            sizes = int(protocol.get("test_trials", 1)) * int(protocol.get("test_robots", 1))
+        except (OSError, ValueError, TypeError):
+            return 1  # resume reports what is wrong with the folder
+    else:
+        sizes = protocol.test_trials * protocol.test_robots if protocol is not None else 1
+    return free_cores() if sizes >= WORTH_A_WORKER else 1
+
+
 def _eval(args: argparse.Namespace) -> None:
     from hcp_bench.algorithms import get_algorithm
     from hcp_bench.robots.splits import load_split
     from hcp_bench.runner import evaluate_pool, load_run, pools_to_test
     from hcp_bench.runner.checkpoints import counts_of
     from hcp_bench.runner.evaluation import check_evaluation, untrained_algorithm
+    from hcp_bench.runner.evaluations import EvaluationClock, EvaluationFile, expected_pace, plan_text, run_test_sizes
+    from hcp_bench.runner.invocation import recorded_command
     from hcp_bench.runner.plan import HELD_OUT, check_family, split_task
     from hcp_bench.runner.pool_workers import evaluate_in_workers, tested_policy_of
     from hcp_bench.runner.rundir import tested_checkpoint
@@ -261,12 +310,11 @@ def _eval(args: argparse.Namespace) -> None:
     if args.record is not None:
         from hcp_bench.cli_records import eval_record
 
+        args.trials = 10 if args.trials is None else args.trials
         return eval_record(args)
     if args.robots_dir is not None:
         raise UserError("--robots-dir tests a published policy: give it with --record R")
-    if args.robots is None:
-        args.robots = 100
-    tested = {}  # the checkpoint tested, for a trained run
+    tested, info = {}, None  # the checkpoint tested, and the run's run.json, for a trained run
     with reading_user_input():  # unknown algorithm or split, a missing or broken run directory
         if args.run_dir is not None:
             if args.algo_seed != 0:
@@ -278,6 +326,7 @@ def _eval(args: argparse.Namespace) -> None:
                 raise ValueError(f"{args.run_dir} holds a run of {info['algorithm']!r}, not {args.algo!r}")
             split = args.split or info["split"]
             task = split_task(split, args.task or info["task"])
+            trials, robots = run_test_sizes(info)  # the run's own final test, unless given
         else:
             if args.algo is None or args.split is None:
                 raise ValueError("give --run DIR, or --algo and --split for an algorithm that needs no training")
@@ -288,40 +337,87 @@ def _eval(args: argparse.Namespace) -> None:
             check_family(algorithm_class, task)
             build = functools.partial(untrained_algorithm, args.algo, split, task, args.algo_seed)
             algorithm = build()
+            trials, robots = 10, 100
+        args.trials = trials if args.trials is None else args.trials
+        args.robots = robots if args.robots is None else args.robots
         tests = list(pools_to_test(split))
         named = load_split(split).pool_named  # either case: test:e is test:E
         pools = list(dict.fromkeys(tests[0] if pool == HELD_OUT else named(pool) for pool in _pool_list(args.pool)))
         pools = pools or tests  # each once: `test:e,held-out` names test:E twice
         for pool in pools:
             check_evaluation(split, pool, args.trials, args.robots, args.hopper_steps)
+    if args.workers is None:  # two where two cores are free and the pools are worth it
+        from hcp_bench.runner.processes import free_cores
+
+        args.workers = free_cores() if args.trials * args.robots >= WORTH_A_WORKER else 1
     results = []  # what fails from here on is not the user's
-    if tested and not (args.json or args.quiet):
-        print(f"testing {', '.join(f'{key} {value}' for key, value in tested.items())}", file=sys.stderr, flush=True)
+    quiet = args.json or args.quiet
+    pace = expected_pace(args.run_dir) if info is not None else None
+    if tested and not quiet:
+        line = plan_text(tested, split, pools, args.trials, args.robots, pace, args.workers)
+        print(line, file=sys.stderr, flush=True)
     evaluation = dict(trials=args.trials, robots=args.robots, seed=args.seed, hopper_steps=args.hopper_steps)
-    if args.workers > 1 and len(pools) > 1:
+    kept = None  # the run directory's record of this evaluation
+    if info is not None:
+        arguments = dict(split=split, task=task, pools=pools, **evaluation, device=args.device, workers=args.workers)
+        checkpoint = dict(tested, checkpoint=Path(tested["checkpoint"]).name)  # a file of the run directory
+        record = dict(command=recorded_command(), algorithm=info["algorithm"], tested=checkpoint, arguments=arguments)
+        every = split == info["split"] and sorted(pools) == sorted(tests)
+        try:
+            kept = EvaluationFile(args.run_dir, record, all_test_pools=every, run_split=info["split"])
+        except OSError as error:  # a run directory this user cannot write: the results are printed only
+            print(f"hcp-bench: warning: the results will not be kept in {args.run_dir}: {error}", file=sys.stderr)
+    try:
+        if args.workers > 1 and len(pools) > 1:
 
-        def report(line: str) -> None:
-            if not (args.json or args.quiet):
-                print(line, file=sys.stderr, flush=True)
+            def report(line: str) -> None:
+                if not quiet:
+                    print(line, file=sys.stderr, flush=True)
 
-        lines = not (args.json or args.quiet)  # each worker's pool every 100 episodes
-        results, policies = evaluate_in_workers(build, split, pools, task, args.workers, report, lines, **evaluation)
-        expected = counts_of(algorithm)
-        changed = [pool for pool, counts in zip(pools, policies) if tested and counts != expected]
-        if changed:  # the run wrote a new checkpoint while its workers loaded it (it is still training)
-            raise UserError(
-                f"{args.run_dir}: its checkpoint was replaced while {', '.join(changed)} were tested "
-                "(is it still training?); test it again"
+            lines = not quiet  # each worker's pool every 100 episodes
+            results, policies = evaluate_in_workers(
+                build, split, pools, task, args.workers, report, lines, **evaluation
             )
-        if not args.json:
-            print("\n".join(result.summary() for result in results), flush=True)
-    else:
-        for pool in pools:
-            with _episode_progress(pool, args.trials * args.robots, quiet=args.json or args.quiet) as progress:
-                result = evaluate_pool(algorithm, split, pool, task, progress=progress, **evaluation)
-            results.append(result)
+            expected = counts_of(algorithm)
+            changed = [pool for pool, counts in zip(pools, policies) if tested and counts != expected]
+            if changed:  # the run wrote a new checkpoint while its workers loaded it (it is still training)
+                if kept is not None:
+                    kept.discard()
+                raise UserError(
+                    f"{args.run_dir}: its checkpoint was replaced while {', '.join(changed)} were tested "
+                    "(is it still training?); test it again"
+                )
+            if kept is not None:
+                for result in results:
+                    kept.add(result)
             if not args.json:
-                print(result.summary(), flush=True)
+                print("\n".join(result.summary() for result in results), flush=True)
+        else:
+            episodes = args.trials * args.robots
+            clock = EvaluationClock(len(pools) * episodes, known=pace is not None)
+            for index, pool in enumerate(pools):
+                bar = not quiet and sys.stderr.isatty()  # a bar shows the time left; else the clock's lines
+                with _episode_progress(pool, episodes, quiet=not bar) as progress:
+                    if not bar and not quiet:
+                        progress = clock.progress(pool, episodes, pools_after=len(pools) - 1 - index)
+                    result = evaluate_pool(algorithm, split, pool, task, progress=progress, **evaluation)
+                results.append(result)
+                if kept is not None:
+                    kept.add(result)
+                if not args.json:
+                    print(result.summary(), flush=True)
+    except BaseException as error:
+        if not Interrupted.by(error):
+            raise
+        if kept is not None and not results:
+            kept.discard()  # nothing to keep
+        done = f"{len(results)} of {len(pools)} pools"
+        where = f"; the results of {done} are kept in {kept.path}" if kept is not None and results else ""
+        raise Interrupted(f"interrupted{where}") from None
+    if kept is not None:
+        path = kept.finish()
+        if not args.quiet:
+            print(f"kept in {path}", file=sys.stderr, flush=True)
     if args.json:
         tested_json = {"tested": tested} if tested else {}  # which checkpoint of a run, at which counts
         data = {"algorithm": algorithm.name, **tested_json, "results": [r.to_dict() for r in results]}
@@ -335,9 +431,18 @@ def _leaderboard_build(args: argparse.Namespace) -> None:
 
     if not Path(args.runs).is_dir():
         raise UserError(f"no runs directory at {args.runs}")
+    said = []
+
+    def report(line: str) -> None:
+        said.append(line)
+        print(line, flush=True)
+
+    allowed = {"allow_small": args.allow_small, "allow_dirty": args.allow_dirty}
     with reading_user_input((BrokenFile, DuplicateSeed)):  # a broken run file, a seed run twice
-        written = build(Path(args.runs), Path(args.out))
-    if not written:
+        written = build(Path(args.runs), Path(args.out), report, **allowed)
+    if not written and said:  # every finished run was left out, each named above
+        print(f"nothing written to {args.out}: no finished run under {args.runs} may enter it")
+    elif not written:
         print(f"no finished runs (with evaluation.json) under {args.runs}")
     for task, path in sorted(written.items()):
         print(f"{task}: {path}")
@@ -346,11 +451,14 @@ def _leaderboard_build(args: argparse.Namespace) -> None:
 def _leaderboard_export(args: argparse.Namespace) -> None:
     from hcp_bench.leaderboard import export
 
-    if not Path(args.csv).parent.is_dir():  # as plot's --out: a typo in the folder is not made one
-        raise UserError(f"--csv {args.csv}: no directory {Path(args.csv).parent}")
-    with reading_user_input():  # an unknown task, a missing or broken leaderboard, --csv a folder
-        count = export(Path(args.boards), Path(args.csv), args.task, args.format)
-    print(f"{count} rows to {args.csv}")
+    option, path = ("--csv", args.csv) if args.out is None else ("--out", args.out)
+    if args.csv is not None:
+        print("hcp-bench: --csv is deprecated: name the file with --out (for either --format)", file=sys.stderr)
+    if not Path(path).parent.is_dir():  # as plot's --out: a typo in the folder is not made one
+        raise UserError(f"{option} {path}: no directory {Path(path).parent}")
+    with reading_user_input():  # an unknown task, a missing or broken leaderboard, --out a folder
+        count = export(Path(args.boards), Path(path), args.task, args.format)
+    print(f"{count} rows to {path}")
 
 
 def _plot(args: argparse.Namespace) -> None:
@@ -655,10 +763,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--test-workers",
         type=_workers,
-        default=1,
         metavar="N",
         help="processes testing the final test's pools side by side, each loading the tested checkpoint "
-        "(the same results; also with --resume)",
+        "(the same results; also with --resume) (default: 2 where two cores are free and the test's pools hold "
+        "100 episodes or more, else 1)",
     )
     run.add_argument("--quiet", action="store_true", help="plain lines instead of a progress bar")
     run.add_argument("--out", default="runs", help="folder of run directories (ALGO-SPLIT-seedN)")
@@ -700,9 +808,12 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--pool", help="pools, comma-separated; held-out: the split's first test pool (default: every test pool)"
     )
-    evaluate.add_argument("--trials", type=int, default=10, help="trials per pool")
+    evaluate.add_argument("--trials", type=int, help="trials per pool (default: 10; with --run, the run's own test's)")
     evaluate.add_argument(
-        "--robots", type=int, help="robots per trial (default: 100; with --robots-dir, its robots, at most 100)"
+        "--robots",
+        type=int,
+        help="robots per trial (default: 100; with --run, the run's own test's; with --robots-dir, its robots, "
+        "at most 100)",
     )
     evaluate.add_argument("--seed", type=_seed, default=0, help="first reset seed")
     evaluate.add_argument(
@@ -715,9 +826,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--workers",
         type=_workers,
-        default=1,
         metavar="N",
-        help="processes testing the pools side by side (the same results)",
+        help="processes testing the pools side by side (the same results) (default: 2 where two cores are free "
+        "and a pool holds 100 episodes or more, else 1)",
     )
     evaluate.add_argument("--device", default="auto", help="auto (CUDA where present), cpu or cuda")
     evaluate.add_argument("--json", action="store_true", help="print every result, trial and robot as JSON")
@@ -732,12 +843,20 @@ def build_parser() -> argparse.ArgumentParser:
     board_build = board.add_parser("build", help="collect finished runs into leaderboards/<task>.csv")
     board_build.add_argument("--runs", default="runs", help="folder of run directories")
     board_build.add_argument("--out", default="leaderboards", help="folder of the boards")
+    board_build.add_argument(
+        "--allow-small", action="store_true", help="let tests below the paper's 10 x 100 into the repository's boards"
+    )
+    board_build.add_argument(
+        "--allow-dirty", action="store_true", help="let runs with uncommitted changes into the repository's boards"
+    )
     board_build.set_defaults(run=_leaderboard_build)
     from hcp_bench.cli_records import add_parsers
 
     add_parsers(commands, board)
     board_export = board.add_parser("export", help="write the boards out as one CSV or a Markdown table")
-    board_export.add_argument("--csv", required=True, help="the file to write")
+    written = board_export.add_mutually_exclusive_group(required=True)
+    written.add_argument("--out", help="the file to write (CSV or Markdown, by --format)")
+    written.add_argument("--csv", help="deprecated: the file to write, as --out")
     board_export.add_argument("--task", help="one task's board (default: every board)")
     board_export.add_argument("--format", choices=("csv", "md"), default="csv", help="CSV, or a Markdown table")
     board_export.add_argument("--boards", default="leaderboards", help="folder of the boards")
@@ -811,6 +930,24 @@ class RunsFailed(Exception):
     one line (their tracebacks are in their logs), exit status 1."""
 
 
+class Interrupted(Exception):
+    """Ctrl-C during `run` or `eval`: reported in one line that says how to go on (`run`) or
+    what was kept (`eval`), exit status 130 (as a shell reports SIGINT)."""
+
+    @staticmethod
+    def by(error: BaseException) -> bool:
+        """Whether `error` is Ctrl-C's KeyboardInterrupt, or an error raised while one was being
+        handled: a library that mishandles it (xacro, interrupted in its first import of yaml,
+        raises an UnboundLocalError) must not turn Ctrl-C into a traceback."""
+        seen = set()
+        while error is not None and id(error) not in seen:
+            if isinstance(error, KeyboardInterrupt):
+                return True
+            seen.add(id(error))
+            error = error.__context__
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
     arguments = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(arguments)
@@ -824,6 +961,10 @@ def main(argv: list[str] | None = None) -> int:
     except RunsFailed as error:
         print(f"hcp-bench: error: {error}", file=sys.stderr)
         return 1
+    except Interrupted as error:
+        after_a_bar = "\n" if sys.stderr.isatty() else ""  # a progress bar's line, or the terminal's ^C
+        print(f"{after_a_bar}hcp-bench: {error}", file=sys.stderr)
+        return 130
     except BrokenPipeError:
         if not _reader_gone():  # another pipe (a worker's, a socket): a bug, with its traceback
             raise

@@ -215,7 +215,10 @@ def test_an_output_path_that_is_a_file_is_one_line(tmp_path, capsys):
     occupied.write_text("")
     argv = ["run", "--algo", "zero-action", "--split", "reacher-E", "--episodes", "1", "--out", str(occupied)]
     assert main(argv) == 2
-    assert f"{occupied / 'zero-action-reacher-E-seed0'}: Not a directory" in capsys.readouterr().err
+    assert f"--out {occupied} is a file: name the folder" in capsys.readouterr().err
+    under = occupied / "runs"  # a folder below a file: what the system says of it
+    assert main([*argv[:-1], str(under)]) == 2
+    assert f"{under / 'zero-action-reacher-E-seed0'}: Not a directory" in capsys.readouterr().err
 
 
 def test_sample_refuses_no_robots_and_encode_names_a_broken_spec(tmp_path, capsys):

@@ -6,6 +6,18 @@ from __future__ import annotations
 import os
 
 
+def free_cores(most: int = 2) -> int:
+    """How many processes a final test or an evaluation gets by default: the cores that the
+    last minute's load leaves free, at least 1 and at most `most` (two pools side by side give
+    the same results as one after the other, in about half the time)."""
+    cores = os.cpu_count() or 1
+    try:
+        busy = round(os.getloadavg()[0])
+    except OSError:  # no load average on this system
+        busy = 0
+    return max(1, min(most, cores - busy))
+
+
 def stop_pool(pool) -> None:
     """Cancels the runs not yet begun and ends the workers running the others: the pool's own
     shutdown would hand a worker, which took Ctrl-C as its run's error, the next run."""

@@ -56,7 +56,9 @@ from hcp_bench.runner.reporting import counts_text, plain_line_due, score_text
 from hcp_bench.runner.rundir import (
     BEST_CHECKPOINT,
     CHECKPOINT,
+    CHECKPOINT_COUNT,
     EVALUATION,
+    PROGRESS,
     RUN_INFO,
     TESTED,
     RunBusy,
@@ -147,7 +149,8 @@ def resume(
     """Continues the run in `directory` from its last checkpoint to its budget, then tests it
     (its pools in `test_workers` processes).
 
-    A run killed before its first checkpoint starts again from the beginning."""
+    A run killed before its first checkpoint starts again from the beginning; one whose
+    checkpoint is gone after it (`reopen`) is refused."""
     return continue_run(reopen(directory, test_workers=test_workers), report, bar, events)
 
 
@@ -168,7 +171,12 @@ class Reopened:
 def reopen(directory: str | Path, device: str | None = None, test_workers: int = 1) -> Reopened:
     """Reads the run in `directory` and loads its checkpoint, writing nothing: a ValueError or
     FileNotFoundError for a missing or broken run directory, a RunExists for a finished
-    run (the command line reports these as the user's; what `continue_run` raises is not)."""
+    run (the command line reports these as the user's; what `continue_run` raises is not).
+
+    Without `checkpoint.pt`, a run that learns starts again from the beginning only where it
+    was killed before its first checkpoint (`progress.csv` holds at most the first row, which
+    is written before it); one that got further has lost its checkpoint, and going on from
+    episode 0 would train over its curve: a FileNotFoundError names what is missing."""
     directory = Path(directory)
     files = files_now(directory)
     info = info_of(directory)
@@ -181,6 +189,8 @@ def reopen(directory: str | Path, device: str | None = None, test_workers: int =
     plan = plan_run(request)
     for kept in sorted((directory / TESTED).glob("*.json")):  # a broken one would stop the final test
         read_tested(kept)
+    if plan.algorithm_class.learns and not (directory / CHECKPOINT).exists():
+        _check_not_past_a_checkpoint(directory, plan)
     if (directory / CHECKPOINT).exists() or not plan.algorithm_class.learns:
         algorithm, _ = load_run(directory, device=plan.request.device)
     else:
@@ -197,6 +207,21 @@ def reopen(directory: str | Path, device: str | None = None, test_workers: int =
     if plan.sizes.test_policy == "best-val":
         check_best(directory, rows)
     return Reopened(algorithm, plan, directory, rows, files)
+
+
+def _check_not_past_a_checkpoint(directory: Path, plan: RunPlan) -> None:
+    """A FileNotFoundError where the run in `directory`, which has no `checkpoint.pt`, shows it
+    had one: more than the first row in `progress.csv`, a `checkpoint-count.json`, a best
+    validation's checkpoint, or pools of its final test kept."""
+    rows = read_progress(directory, plan.sizes.progress_fields())
+    signs = [f"{PROGRESS} has {len(rows)} rows"] if len(rows) > 1 else []
+    signs += [f"{name} is there" for name in (CHECKPOINT_COUNT, BEST_CHECKPOINT) if (directory / name).exists()]
+    signs += [f"{TESTED}/ holds pools of its final test"] if any((directory / TESTED).glob("*.json")) else []
+    if signs:
+        raise FileNotFoundError(
+            f"{directory / CHECKPOINT} is missing, though the run got past its first checkpoint ({', '.join(signs)}): "
+            f"it cannot go on from there; restore {CHECKPOINT}, or remove {directory} to start over"
+        )
 
 
 def continue_run(

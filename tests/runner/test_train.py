@@ -721,6 +721,46 @@ def test_a_run_resumed_before_its_first_checkpoint_keeps_the_config_it_was_made_
     assert reopen(directory).algorithm.config.gradient_steps == recorded
 
 
+def test_a_resume_whose_checkpoint_is_gone_is_refused_unless_the_run_never_got_past_its_first(
+    short_ddpg_run, tmp_path, capsys
+):
+    """Before, a run without `checkpoint.pt` started again from episode 0 over its rows. Only a
+    run killed before its first checkpoint does (its first row is written before it)."""
+    import shutil
+
+    from hcp_bench.runner.plan import PROTOCOLS
+    from hcp_bench.runner.rundir import read_progress, write_progress
+
+    directory = tmp_path / "run"
+    shutil.copytree(short_ddpg_run, directory)
+    for made in ("checkpoint.pt", "evaluation.json"):
+        (directory / made).unlink()
+    shutil.rmtree(directory / "tested")
+    (row,) = read_progress(directory)
+    write_progress(directory, [row, {**row, "episodes": "4", "steps": "800"}], PROTOCOLS["smoke"].progress_fields())
+    before = {path.name: path.read_bytes() for path in directory.iterdir() if path.is_file()}
+    capsys.readouterr()
+    assert main(["run", "--resume", str(directory)]) == 2
+    error = capsys.readouterr().err
+    assert error == (
+        f"hcp-bench: error: {directory / 'checkpoint.pt'} is missing, though the run got past its first checkpoint "
+        f"(progress.csv has 2 rows): it cannot go on from there; restore checkpoint.pt, or remove {directory} "
+        "to start over\n"
+    )
+    assert {path.name: path.read_bytes() for path in directory.iterdir() if path.is_file()} == before
+    (directory / "tested").mkdir()  # a kept pool of the final test says so too
+    (directory / "tested" / "test-E.json").write_text((short_ddpg_run / "tested" / "test-E.json").read_text())
+    write_progress(directory, [row], PROTOCOLS["smoke"].progress_fields())
+    assert main(["run", "--resume", str(directory)]) == 2
+    assert "(tested/ holds pools of its final test)" in capsys.readouterr().err
+
+    shutil.rmtree(directory / "tested")  # one row and nothing else: killed before its first checkpoint
+    assert main(["run", "--resume", str(directory)]) == 0
+    assert [row["episodes"] for row in read_progress(directory)] == ["2"]
+    (resume,) = json.loads((directory / "run.json").read_text())["resumes"]
+    assert resume["episodes"] == 0  # from the beginning
+
+
 @pytest.mark.parametrize(
     "change, message",
     [

@@ -6,14 +6,16 @@ steps: a training cell trains (from its run folder, else from its stage record, 
 start), writing a stage record every `STAGE_EVERY` episodes (or `STAGE_EVERY_STEPS` steps) and
 after every tested pool, then tests each pool of its final test, then publishes its record and
 rebuilds the boards from the records. A cell that reads another's record (eval, adapt,
-finetune) waits until that one is recorded. At the deadline each worker stops at its next
-checkpoint (or between two test pools), with everything written; a cell that fails is
-reported, and the others go on.
+finetune) waits until that one is recorded. Before the deadline each worker stops at its next
+checkpoint (or between two test pools), with everything written; at the deadline a worker
+still running is interrupted (Ctrl-C: it goes on from its last checkpoint). A cell that fails
+is reported, and the others go on.
 """
 
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -79,6 +81,12 @@ def run_campaign(
                 del running[cell_id]
                 outcomes[cell_id] = _outcome(code, cell, boards)
                 report(f"{cell_id}: {outcomes[cell_id]}")
+            if time.time() > deadline and running:  # the hours are up: what runs stops at once
+                _interrupt(running, report)
+                for cell_id, (process, cell) in list(running.items()):
+                    outcomes[cell_id] = _outcome(process.returncode, cell, boards)
+                    report(f"{cell_id}: {outcomes[cell_id]}")
+                running.clear()
             startable = deadline - time.time() > margin_seconds
             while startable and pending and len(running) < workers:
                 ready = next((c for c in pending if _ready(c, plan, boards, runs, outcomes)), None)
@@ -99,6 +107,20 @@ def run_campaign(
             process.wait()
         raise
     return outcomes
+
+
+def _interrupt(running: dict[str, tuple[subprocess.Popen, Cell]], report, grace: float = 120.0) -> None:
+    """Ctrl-C to every worker (a run's files are consistent at any moment: it goes on from its
+    last checkpoint), then, after `grace` seconds, the end."""
+    for cell_id, (process, _) in running.items():
+        report(f"{cell_id}: the hours are up; interrupting it")
+        process.send_signal(signal.SIGINT)
+    for process, _ in running.values():
+        try:
+            process.wait(timeout=grace)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
 
 
 def _ready(cell: Cell, plan: Plan, boards: Path, runs: Path, outcomes: dict[str, str]) -> bool:

@@ -1,7 +1,7 @@
 """Where each cell of the plan stands: recorded, partly done, or to do; and its core-hours.
 
-A training cell is **recorded** when its record is under `BOARDS/records/` and checks out, and
-every pool of its final test has a board row that names it; **partly done** when a run folder
+A training cell is **recorded** when its record is under `BOARDS/records/` and every pool of
+its final test has a board row that names it with its `record.json`'s SHA-256; **partly done** when a run folder
 on this machine (`RUNS/CELL`) or a stage record (`BOARDS/stages/CELL`) holds some of it; else
 **to do**. An evaluation, adaptation or fine-tuning cell is recorded when its result file
 is under `BOARDS/results/` (`result_path`), partly done while the cell it reads is not recorded.
@@ -92,7 +92,7 @@ def cell_state(cell: Cell, plan: Plan, boards: Path, runs: Path) -> CellState:
             return CellState(cell, RECORDED, str(path), expected, float(read_json(path).get("wall_seconds", 0)) / 3600)
         return CellState(cell, TO_DO, "", expected, 0.0)
     record = record_of_cell(cell, boards)
-    if (record / "record.json").is_file() and _on_boards(record, boards):
+    if (record / "record.json").is_file() and on_boards(record, boards):
         return CellState(cell, RECORDED, str(record), expected, _spent(record))
     folder = Path(runs) / cell.id
     runs_here = sorted(folder.glob("*/run.json")) if folder.is_dir() else []
@@ -105,15 +105,22 @@ def cell_state(cell: Cell, plan: Plan, boards: Path, runs: Path) -> CellState:
     return CellState(cell, TO_DO, "", expected, 0.0)
 
 
-def _on_boards(record: Path, boards: Path) -> bool:
-    """Whether every pool the record tested has a board row naming it."""
+def on_boards(record: Path, boards: Path) -> bool:
+    """Whether every pool the record tested has a board row naming it with its manifest's sha256."""
     from hcp_bench.leaderboard.build import read_rows
+    from hcp_bench.runner.records import MANIFEST, sha256_of
 
-    manifest = read_json(record / "record.json")
+    manifest = read_json(record / MANIFEST)
+    digest = sha256_of(record / MANIFEST)
     evaluation = read_json(record / "evaluation.json")
     pools = {result["pool"] for result in evaluation["results"]}
     board = Path(boards) / f"{manifest['task']}.csv"
-    named = {row["pool"] for row in read_rows(board) if f"records/{manifest['id']}" in row.get("record", "").split()}
+    wanted = (f"records/{manifest['id']}", digest)
+    named = {
+        row["pool"]
+        for row in read_rows(board)
+        if wanted in zip(row.get("record", "").split(), row.get("record_sha256", "").split())
+    }
     return pools <= named
 
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from hcp_bench.campaign.plan import Cell, Plan, load_plan
 from hcp_bench.campaign.run import STOPPED, waits_for
-from hcp_bench.campaign.state import cell_request, record_of_cell, result_path
+from hcp_bench.campaign.state import cell_info, cell_request, on_boards, record_of_cell, result_path
 from hcp_bench.files import atomic_path
 
 
@@ -28,18 +28,20 @@ def run_cell(cell: Cell, plan: Plan, boards: Path, runs: Path, deadline: float |
 
 
 def _train_cell(cell: Cell, plan: Plan, boards: Path, runs: Path, deadline: float | None) -> bool:
-    from hcp_bench.leaderboard.build import build
+    from hcp_bench.leaderboard.build import build, is_repository_boards
     from hcp_bench.runner.records import RECORDS, publish_record, restore_stage, stage_directory, write_stage
-    from hcp_bench.runner.rundir import EVALUATION, RUN_INFO
+    from hcp_bench.runner.rundir import EVALUATION, RUN_INFO, git_commit
     from hcp_bench.runner.train import RunEvents, RunStopped, resume, run_training
 
+    if is_repository_boards(Path(boards)) and str(git_commit() or "").endswith("+dirty"):
+        raise CellNotRecorded(f"{cell.id}: this checkout has changes, so its rows would never reach {boards}: commit")
     request = cell_request(cell, runs)
     directory = request.directory
     stage = stage_directory(boards, cell.id)
     staged = {"at": _staged_at(stage)}
 
     def after_checkpoint(where: Path, counts: dict[str, int]) -> None:
-        by_steps = cell.steps is not None or "episodes" not in counts
+        by_steps = cell_info(cell)["budget"]["steps"] is not None  # the budget's unit (the hopper's: steps)
         unit, every = ("steps", plan.stage_every_steps) if by_steps else ("episodes", plan.stage_every_episodes)
         done = counts.get(unit, 0)
         if done // every > staged["at"] // every:
@@ -70,10 +72,18 @@ def _train_cell(cell: Cell, plan: Plan, boards: Path, runs: Path, deadline: floa
         print(f"stopped: {stopped}", flush=True)
         return False
     record = publish_record(directory, boards)
-    build(Path(boards) / RECORDS, Path(boards), report=lambda line: print(line, flush=True))
+    refused: list[str] = []
+    build(Path(boards) / RECORDS, Path(boards), report=lambda line: (refused.append(line), print(line, flush=True)))
+    if not on_boards(record, Path(boards)):  # the boards left its rows out (a test smaller than the paper's, +dirty)
+        why = "; ".join(refused)
+        raise CellNotRecorded(f"{cell.id}: {record} is published, but the boards left its rows out: {why}")
     shutil.rmtree(stage, ignore_errors=True)  # the record replaces it
     print(f"recorded {record}", flush=True)
     return True
+
+
+class CellNotRecorded(RuntimeError):
+    """A cell whose record the boards do not show: it is not done, and its stage stays."""
 
 
 def _staged_at(stage: Path) -> int:
@@ -114,7 +124,11 @@ def main(argv: list[str] | None = None) -> int:
     plan = load_plan(args.plan)
     cell = plan.cell(args.cell)
     print(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {cell.id}: working", flush=True)
-    done = run_cell(cell, plan, Path(args.boards), Path(args.runs), args.deadline)
+    try:
+        done = run_cell(cell, plan, Path(args.boards), Path(args.runs), args.deadline)
+    except KeyboardInterrupt:  # the campaign's hard stop at its hours: the run's files are consistent
+        print(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {cell.id}: interrupted at the campaign's end", flush=True)
+        return STOPPED
     return 0 if done else STOPPED
 
 

@@ -116,6 +116,8 @@ def finished_runs(runs: Path) -> Iterator[tuple[Path, dict[str, Any], dict[str, 
     """(directory, run.json, evaluation.json) of every finished run under `runs`, in name order."""
     for evaluation_path in sorted(Path(runs).glob("**/evaluation.json")):
         directory = evaluation_path.parent
+        if any(part.startswith(".") for part in directory.relative_to(runs).parts):
+            continue  # a folder being written (a record being published), or hidden
         run_path = directory / "run.json"
         if not run_path.is_file():
             continue
@@ -275,8 +277,8 @@ def run_key_fields(run: dict[str, Any]) -> dict[str, Any]:
 
 
 def _benchmark_version() -> str:
-    """Today's version: that of a run which records none (runs record none yet; a run built as it
-    finishes, as a sweep's are, is of the definition it was made under)."""
+    """Today's version: that of a run which records none (runs made before `run.json` recorded
+    `benchmark_version`, on 2026-12-24, all under version 1.0)."""
     from hcp_bench.benchmark_version import BENCHMARK_VERSION
 
     return BENCHMARK_VERSION

@@ -21,19 +21,21 @@ VERDICT_RULE = (
     "claim fails; **not yet run** where a cell it needs has no committed row. A zero-shot claim "
     "holds where `hcp-e` beats `ddpg-her` on the held-out pool by more than 20 points; the "
     "dynamics-only claim where every method is within 10 points of 100 %; the damping claim where "
-    "`ddpg-her` keeps 90 % up to damping 30."
+    "`ddpg-her` keeps 90 % up to damping 30; the hopper's where `hcp-i-ppo`'s return on the held-out "
+    "hoppers lies above `ppo`'s (their IQM intervals apart, with several seeds); the fine-tuning "
+    "claim where the fine-tuned policy reaches 80 % in fewer episodes than training from scratch; "
+    "the new robots' as the zero-shot figures, on the paper's figure."
 )
 MARGIN = 0.10
 """How far below the paper's figure still reproduces it (a fraction of success)."""
 CLAIM_GAP = 0.20
 """How far `hcp-e` must lead `ddpg-her` on the held-out pool for a zero-shot claim."""
-CONTROLS = ("hcp-e-static", "ddpg-her-tool")
 README_START, README_END = "<!-- results:start -->", "<!-- results:end -->"
 
 
 @dataclass(frozen=True)
 class Figure:
-    """One method on one pool: ours or the paper's (fractions of success)."""
+    """One method on one pool: ours or the paper's (fractions of success, or the hopper's return)."""
 
     mean: float
     std: float
@@ -41,13 +43,15 @@ class Figure:
     iqm: float | None = None
     low: float | None = None
     high: float | None = None
+    metric: str = "success"
 
     def text(self) -> str:
+        scale = 100 if self.metric == "success" else 1  # success in %, a return as it is
         if self.seeds > 1 and self.low is not None:
-            interval = f"[{100 * self.low:.1f}, {100 * self.high:.1f}]"
-            iqm = f"IQM {100 * self.iqm:.1f} {interval}"
-            return f"{100 * self.mean:.1f} +- {100 * self.std:.1f} ({iqm}, {self.seeds} seeds)"
-        return f"{100 * self.mean:.1f} +- {100 * self.std:.1f} (1 seed: no interval)"
+            interval = f"[{scale * self.low:.1f}, {scale * self.high:.1f}]"
+            iqm = f"IQM {scale * self.iqm:.1f} {interval}"
+            return f"{scale * self.mean:.1f} +- {scale * self.std:.1f} ({iqm}, {self.seeds} seeds)"
+        return f"{scale * self.mean:.1f} +- {scale * self.std:.1f} (1 seed: no interval)"
 
 
 def _board_rows(boards: Path) -> list[dict[str, str]]:
@@ -80,6 +84,7 @@ def _figure(row: dict[str, str]) -> Figure:
         float(row["iqm"]),
         float(row["iqm_low"]),
         float(row["iqm_high"]),
+        row.get("metric") or "success",
     )
 
 
@@ -130,7 +135,8 @@ def finding_sections(plan, boards: Path) -> list[dict[str, Any]]:
             ours = _cell_rows(rows, split_cells, task)
             paper = _paper(plan, finding, split)
             pools = list(load_split(split).test)
-            held_out = pools[0] if load_split(split).held_out else None  # a split's held-out pool is its first
+            # a split's held-out pool is its first; a split of one test pool (the hopper's new hoppers) holds that out
+            held_out = pools[0] if load_split(split).held_out or len(pools) == 1 else None
             oracle = _oracle(rows, split, task)
             table = []
             for pool in pools:
@@ -217,8 +223,12 @@ def _eval_section(plan, finding, cells, results, rows, section) -> dict[str, Any
     return {**section, "split": split, "methods": [method], "table": table, "verdict": verdict, "why": why}
 
 
+MAIN_METHODS = ("hcp-e", "hcp-i-ppo")
+"""The method a finding is about, where its cells hold one of these (else its first)."""
+
+
 def _verdict(finding: str, methods, table, paper) -> tuple[str, str]:
-    main = "hcp-e" if "hcp-e" in methods else methods[0]
+    main = next((method for method in MAIN_METHODS if method in methods), methods[0])
     ours = {entry["pool"]: entry["ours"].get(main) for entry in table}
     if any(figure is None for figure in ours.values()):
         missing = sum(figure is None for figure in ours.values())
@@ -232,6 +242,16 @@ def _verdict(finding: str, methods, table, paper) -> tuple[str, str]:
         gap = ours[held["pool"]].mean - baseline.mean
         claim = gap > CLAIM_GAP
         claim_text = f"`hcp-e` leads `ddpg-her` on {held['pool']} by {100 * gap:.1f} points"
+    if held is not None and "ppo" in methods and main == "hcp-i-ppo":  # the hopper: a return, no paper figure
+        baseline, ours_held = held["ours"].get("ppo"), ours[held["pool"]]
+        if baseline is None:
+            return "not yet run", "`ppo` has no committed row on the held-out pool"
+        if ours_held.seeds > 1 and baseline.seeds > 1:
+            claim = ours_held.low > baseline.high
+            claim_text = f"`hcp-i-ppo`'s IQM interval {'lies above' if claim else 'does not lie above'} `ppo`'s"
+        else:
+            claim = ours_held.mean > baseline.mean
+            claim_text = f"`hcp-i-ppo` {ours_held.mean:.1f} against `ppo` {baseline.mean:.1f} (one seed: no interval)"
     if finding == "dynamics-only":
         lows = [entry["ours"][m].mean for entry in table for m in methods if entry["ours"].get(m) is not None]
         claim = bool(lows) and min(lows) >= 1 - MARGIN

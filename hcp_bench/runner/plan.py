@@ -32,9 +32,9 @@ PRESET_BUDGETS: dict[str, dict[str, Budget]] = {
 """What `run` trains for when neither --episodes nor --steps is given, by preset and robot
 family. `smoke`: a minute. `cpu`: hours on one core of the 2-core machine, about 3 on the
 reacher, one on the hopper, more on the peg, whose final test alone is 3-4 h for a policy
-that never succeeds (README; docs/algorithms.md: `hcp-e` on reacher-E reached 96 % validation
-success at 3,000 episodes, about 2.5 s an episode, with an earlier `cpu` and the tool's
-position in its input, and 2-16 % to 6,000 episodes with today's at the authors' input; PPO
+that never succeeds (README; docs/algorithms.md: on reacher-E, today's `hcp-e`, the authors'
+per-step vector, reached 84 % validation success by 10,000 episodes, and the q = 0 vector,
+`hcp-e-static`, 2-16 % to 6,000 episodes; PPO
 reached a return of 1,500 on the nominal hopper within 150 k steps, and 1 M steps is issue
 11's budget). `paper`: none; the
 paper gives no training length and the authors' code trains until it is stopped (its

@@ -100,7 +100,7 @@ def publish_record(run: Path, boards: Path) -> Path:
     info = migrated_run_info(info_of(run))
     algorithm = _tested_algorithm(run, info)
     target = record_directory(boards, info)
-    staging = target.with_name(f".{target.name}.publishing")
+    staging = Path(boards) / f".{target.name}.publishing"  # beside the boards: no build reads it half-written
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
     write_json(staging / RUN_INFO, info)
@@ -122,6 +122,7 @@ def publish_record(run: Path, boards: Path) -> Path:
     write_json(staging / MANIFEST, manifest)
     if target.exists():
         shutil.rmtree(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
     staging.rename(target)
     return target
 
@@ -137,7 +138,9 @@ def _tested_algorithm(run: Path, info: dict[str, Any]) -> Algorithm:
 
 def _built(algorithm_class: type[Algorithm], info: dict[str, Any], where: Path, seed: int, device: str = "cpu"):
     from hcp_bench.runner.plan import training_env_factory
+    from hcp_bench.runner.rundir import check_same_input
 
+    check_same_input(info, algorithm_class, where)
     config = run_config(algorithm_class, info, where) or algorithm_class.preset(info["preset"])
     factory = training_env_factory(algorithm_class, info["split"], info["task"], info.get("pool", "train"))
     return construct(algorithm_class, config, factory, seed=seed, device=device)
@@ -152,6 +155,9 @@ def verify_record(record: Path, expected_sha256: str | None = None) -> dict[str,
     if expected_sha256 is not None and sha256_of(record / MANIFEST) != expected_sha256:
         raise RecordMismatch(f"{record}: its {MANIFEST} is not the one its board row names (sha256 differs)")
     manifest = read_json(record / MANIFEST, {"id", "files", "algorithm"})
+    missing = sorted({*COPIED, POLICY} - set(manifest["files"]))
+    if missing:
+        raise RecordMismatch(f"{record}: its {MANIFEST} does not list {', '.join(missing)}")
     for name, digest in manifest["files"].items():
         if not (record / name).is_file():
             raise RecordMismatch(f"{record}: {name} is missing")
@@ -191,7 +197,7 @@ def write_stage(run: Path, boards: Path, name: str) -> Path:
     algorithm = _built(algorithm_class, info, run, checkpoint["seed"])
     algorithm.load_state_dict(checkpoint["state"])
     target = stage_directory(boards, name)
-    staging = target.with_name(f".{target.name}.writing")
+    staging = Path(boards) / f".{target.name}.writing"
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
     write_json(staging / RUN_INFO, info)
@@ -202,9 +208,11 @@ def write_stage(run: Path, boards: Path, name: str) -> Path:
     state = algorithm.published_state(optimisers=True)
     write_checkpoint(staging / STAGE, algorithm.name, dataclasses.asdict(algorithm.config), algorithm.seed, state)
     counts = {key: int(state[key]) for key in ("episodes", "steps") if isinstance(state.get(key), int)}
-    write_json(staging / STAGE_INFO, {"format": FORMAT, "name": name, **counts, "sha256": sha256_of(staging / STAGE)})
+    files = {str(path.relative_to(staging)): sha256_of(path) for path in sorted(staging.rglob("*")) if path.is_file()}
+    write_json(staging / STAGE_INFO, {"format": FORMAT, "name": name, **counts, "sha256": files[STAGE], "files": files})
     if target.exists():
         shutil.rmtree(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
     staging.rename(target)
     return target
 
@@ -226,8 +234,10 @@ def restore_stage(stage: Path, run: Path) -> Path:
     if run.exists():
         raise FileExistsError(f"{run} exists: a stage is restored into a new folder only")
     stage_info = read_json(stage / STAGE_INFO, {"sha256"})
-    if sha256_of(stage / STAGE) != stage_info["sha256"]:
-        raise RecordMismatch(f"{stage}: {STAGE} does not match its {STAGE_INFO} (sha256 differs)")
+    files = stage_info.get("files", {STAGE: stage_info["sha256"]})  # stages before the list: stage.pt only
+    for relative, digest in files.items():
+        if not (stage / relative).is_file() or sha256_of(stage / relative) != digest:
+            raise RecordMismatch(f"{stage}: {relative} does not match its {STAGE_INFO} (missing, or sha256 differs)")
     info = info_of(stage)
     algorithm_class = get_algorithm(info["algorithm"])
     saved = read_checkpoint(stage / STAGE, algorithm_class.name)

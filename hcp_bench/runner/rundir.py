@@ -65,6 +65,7 @@ from typing import Any
 
 from hcp_bench.algorithms import Algorithm, Budget, construct, get_algorithm
 from hcp_bench.algorithms.protocol import recorded_config
+from hcp_bench.algorithms.renames import migrated_run_info
 from hcp_bench.files import BrokenFile, atomic_path, read_json, remove_stale_temporaries
 from hcp_bench.robots.splits import load_split, split_sha256
 from hcp_bench.runner.invocation import recorded_command
@@ -212,7 +213,8 @@ RUN_TYPES = {
 
 
 def info_of(directory: Path) -> dict[str, Any]:
-    """The run's `run.json`; a ValueError or FileNotFoundError that says what is wrong."""
+    """The run's `run.json` (an algorithm renamed since under its name of today,
+    `hcp_bench.algorithms.renames`); a ValueError or FileNotFoundError that says what is wrong."""
     path = Path(directory) / RUN_INFO
     if not path.is_file():
         raise FileNotFoundError(f"{directory} is not a run directory (it has no run.json)")
@@ -231,7 +233,7 @@ def info_of(directory: Path) -> dict[str, Any]:
         split_task(info["split"], info["task"])  # a split that is gone, or a task it does not have
     except ValueError as error:
         raise BrokenFile(f"{path}: {error}") from None
-    return info
+    return migrated_run_info(info)  # a renamed algorithm under its name of today
 
 
 def _protocol_problems(protocol: Any) -> list[str]:
@@ -325,6 +327,18 @@ def check_same_robots(info: dict[str, Any], directory: str | Path) -> None:
             )
 
 
+def check_same_input(info: dict[str, Any], algorithm_class: type[Algorithm], directory: str | Path) -> None:
+    """A ValueError where the run in `directory` was made with another hardware vector than the
+    algorithm of that name takes today (`hcp-e-dyn`, whose vector became the per-step one on
+    2026-12-24): going on, or testing it, would feed its networks another input. A run.json of
+    a renamed algorithm is read under its name of today first (`info_of`)."""
+    if "hardware" in info and info["hardware"] != algorithm_class.hardware:
+        raise ValueError(
+            f"{directory} was trained on the hardware vector {info['hardware']!r}; {algorithm_class.name} "
+            f"takes {algorithm_class.hardware!r} today, so this run cannot go on or be tested as it"
+        )
+
+
 def run_config(algorithm_class: type[Algorithm], info: dict[str, Any], directory: str | Path):
     """The config the run's `run.json` records (None for one that records none): a run goes on,
     or is tested, with the config it was made with, whatever its preset is today."""
@@ -356,6 +370,7 @@ def load_run(directory: str | Path, device: str = "auto", tested: bool = False) 
     check_same_robots(info, directory)
     checkpoint = tested_checkpoint(directory, info) if tested else Path(directory) / CHECKPOINT
     algorithm_class = get_algorithm(info["algorithm"])
+    check_same_input(info, algorithm_class, directory)
     factory = training_env_factory(algorithm_class, info["split"], info["task"], info.get("pool", "train"))
     if not checkpoint.is_file():
         if algorithm_class.learns:

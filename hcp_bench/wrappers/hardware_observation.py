@@ -4,8 +4,8 @@ Kinds: `kinematic` (HCP-E at q = 0, once per robot), `kinematic_world` (the auth
 recomputed every step from the current joint angles), `tool_pose` (the tool point's world
 position and frame rotation at the current angles, 6 numbers), `dynamics`, `lengths` (the true
 link lengths), `random`, or `robot_index` (the robot's position in the env's pool). Vector kinds combine with `+`, in
-order: `kinematic+dynamics` (HCP-E + dynamics, 48 + 28 numbers), `lengths+dynamics` (the true
-parameters).
+order: `kinematic_world+dynamics` (`hcp-e-dyn`: the authors' HCP-E and the dynamics, 48 + 28
+numbers), `lengths+dynamics` (the true parameters).
 """
 
 from __future__ import annotations

@@ -177,3 +177,17 @@ adapt_robots = 2
     result = json.loads((boards / "results" / f"{adapt.id}.json").read_text())
     assert set(result["results"]) == {"none", "embedding"} and result["pool"] == "test:hopper"
     assert [len(r["trials"][0]["robots"]) for r in result["results"].values()] == [2, 2]
+
+
+def test_the_campaign_stops_what_runs_when_its_hours_are_up_and_goes_on_from_there_next_time(tiny):
+    plan, boards, runs = tiny
+    lines = []
+    only = {"hcp-e-reacher-E-seed0"}
+    outcomes = run_campaign(
+        plan, boards, runs, workers=1, hours=12 / 3600, only=only, report=lines.append, poll_seconds=0.2,
+        margin_seconds=0,
+    )  # fmt: skip
+    assert outcomes["hcp-e-reacher-E-seed0"].startswith("stopped"), (outcomes, lines)
+    assert cell_state(plan.cells[0], plan, boards, runs).state == PARTLY
+    again = run_campaign(plan, boards, runs, workers=1, hours=1.0, only=only, report=lines.append, poll_seconds=0.2)
+    assert again == {"hcp-e-reacher-E-seed0": RECORDED}

@@ -99,3 +99,15 @@ def test_the_committed_boards_are_migrated_and_show_one_hcp_e_input():
     assert len(hcp_e) == 1, hcp_e  # one input under the name (the tool-position rows are archived)
     archived = read_rows(BOARDS / "archive" / "reacher.csv")
     assert archived and all(row["config_sha256"].startswith("02691f30") for row in archived)
+
+
+def test_a_run_made_with_another_input_than_its_algorithm_takes_today_is_refused(tmp_path):
+    """hcp-e-dyn's vector became the per-step one on 2026-12-24, under the same name: a run of
+    the old one cannot be tested or go on as today's."""
+    import pytest
+
+    from hcp_bench.runner.rundir import check_same_input
+
+    check_same_input({"hardware": "kinematic_world+dynamics"}, get_algorithm("hcp-e-dyn"), tmp_path)
+    with pytest.raises(ValueError, match="trained on the hardware vector 'kinematic\\+dynamics'; hcp-e-dyn takes"):
+        check_same_input({"hardware": "kinematic+dynamics"}, get_algorithm("hcp-e-dyn"), tmp_path)

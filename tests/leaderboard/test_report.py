@@ -156,3 +156,34 @@ hcp-e = { "test:J" = [86.3, 4.4] }
     assert "| New robots | novel | reproduced |" in page
     assert "| test:J | 86.3 +- 4.4 | 85.0 +- 5.0 (1 seed: no interval) |" not in page  # two seeds' records
     assert "| test:J | 86.3 +- 4.4 | 85.0 +- 5.0" in page
+
+
+def test_the_hopper_finding_compares_returns_not_percentages(tmp_path):
+    (tmp_path / "plan.toml").write_text(
+        """
+[[finding]]
+id = "hopper"
+title = "Hoppers"
+claim = "HCP-I beats PPO"
+paper = "none"
+
+[[cells]]
+finding = "hopper"
+split = "hopper"
+algorithms = ["ppo", "hcp-i-ppo"]
+seeds = [0, 1, 2]
+"""
+    )
+    plan = load_plan(tmp_path / "plan.toml")
+    rows = []
+    for algorithm, mean in (("ppo", 1000.0), ("hcp-i-ppo", 1500.0)):
+        row = _row(algorithm, "test:hopper", mean, low=mean - 50, high=mean + 50)
+        rows.append({**row, "task": "hopper", "split": "hopper", "metric": "return", "budget_episodes": "",
+                     "record": row["record"].replace("reacher", "hopper")})  # fmt: skip
+    write_rows(tmp_path / "hopper.csv", rows)
+    page = render_page(plan, tmp_path)
+    assert "| Hoppers | hopper | reproduced |" in page
+    assert "| **test:hopper** (held out) | 1000.0 +- 0.0 (IQM 1000.0 [950.0, 1050.0], 3 seeds) | 1500.0 +-" in page
+    rows[1].update(mean="1020.0", iqm="1020.0", iqm_low="970.0", iqm_high="1070.0")
+    write_rows(tmp_path / "hopper.csv", rows)
+    assert "| Hoppers | hopper | not reproduced |" in render_page(plan, tmp_path)  # the intervals overlap

@@ -372,15 +372,15 @@ def test_ctrl_c_cancels_a_sweeps_tasks_on_a_ray_cluster_it_did_not_start(tmp_pat
 
         both_ran = []
 
-        def ctrl_c_once_both_run():
-            wait_for(lambda: free_cpus() == 0, 120)
-            both_ran.append(free_cpus() == 0)
+        def ctrl_c_once_both_run():  # no Ray call here: on a loaded machine one can wait on the cluster for minutes
+            wait_for(lambda: all((r.directory / "run.json").is_file() for r in requests), 120)
+            both_ran.append(all((r.directory / "run.json").is_file() for r in requests))
             _thread.interrupt_main()
 
         threading.Thread(target=ctrl_c_once_both_run, daemon=True).start()
         with pytest.raises(KeyboardInterrupt):
             sweep_module.sweep(requests, backend="ray", workers=2, boards=tmp_path / "boards", report=lambda line: None)
-        assert both_ran == [True]  # the interrupt came while both tasks held the CPUs
+        assert both_ran == [True]  # the interrupt came while both tasks ran
         assert ray.is_initialized()  # the sweep leaves a cluster it did not start running
         wait_for(lambda: free_cpus() == 2, 60)
         assert free_cpus() == 2  # no task runs on

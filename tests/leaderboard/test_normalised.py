@@ -14,7 +14,9 @@ ROWS = [row for path in sorted(BOARDS.glob("*.csv")) for row in read_rows(path)]
 
 
 def _row(algorithm, split="reacher-E", pool="test:E", task="reacher"):
-    (row,) = [r for r in ROWS if (r["algorithm"], r["split"], r["pool"], r["task"]) == (algorithm, split, pool, task)]
+    """The committed row; of a learned one, the 10,000-episode run's (the campaign's 4,000 beside it)."""
+    found = [r for r in ROWS if (r["algorithm"], r["split"], r["pool"], r["task"]) == (algorithm, split, pool, task)]
+    (row,) = [r for r in found if len(found) == 1 or r["budget_episodes"] == "10000"]
     return row
 
 

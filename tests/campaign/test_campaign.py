@@ -181,6 +181,8 @@ adapt_robots = 2
 
 def test_the_campaign_stops_what_runs_when_its_hours_are_up_and_goes_on_from_there_next_time(tiny):
     plan, boards, runs = tiny
+    plan.path.write_text(PLAN.replace("episodes = 10", "episodes = 300"))  # longer than the hours given
+    plan = load_plan(plan.path)
     lines = []
     only = {"hcp-e-reacher-E-seed0"}
     outcomes = run_campaign(

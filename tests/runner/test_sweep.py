@@ -350,11 +350,13 @@ def test_a_two_trial_sweep_on_a_local_ray_instance(tmp_path):
     assert recorded == "hcp-bench sweep --backend ray ..."  # the driver's line, not the Ray worker's
 
 
+@pytest.mark.timeout(300)
 def test_ctrl_c_cancels_a_sweeps_tasks_on_a_ray_cluster_it_did_not_start(tmp_path):
     """On a cluster that outlives the sweep (here a local instance started before it), Ctrl-C
     cancels the running tasks: before, they ran on to their ends with nobody to gather them."""
     ray = pytest.importorskip("ray")
-    import _thread
+    import os
+    import signal
     import threading
     import time
 
@@ -375,7 +377,7 @@ def test_ctrl_c_cancels_a_sweeps_tasks_on_a_ray_cluster_it_did_not_start(tmp_pat
         def ctrl_c_once_both_run():  # no Ray call here: on a loaded machine one can wait on the cluster for minutes
             wait_for(lambda: all((r.directory / "run.json").is_file() for r in requests), 120)
             both_ran.append(all((r.directory / "run.json").is_file() for r in requests))
-            _thread.interrupt_main()
+            os.kill(os.getpid(), signal.SIGINT)  # a real Ctrl-C, which also wakes a call blocked in Ray's C++
 
         threading.Thread(target=ctrl_c_once_both_run, daemon=True).start()
         with pytest.raises(KeyboardInterrupt):
